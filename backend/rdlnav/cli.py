@@ -1,0 +1,212 @@
+"""The `rdlnav` command: headless drives, data collection and benchmarks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+__all__ = ["main"]
+
+EXIT_BAD_INPUT = 2
+
+
+class _Progress:
+    """Progress on stderr, at most every `every_s` seconds, so long runs show they live."""
+
+    def __init__(self, label: str, total: int, every_s: float = 2.0) -> None:
+        self.label, self.total, self.every_s = label, total, every_s
+        self.t0 = self.last = time.monotonic()
+
+    def update(self, done: int) -> None:
+        now = time.monotonic()
+        if now - self.last < self.every_s and done < self.total:
+            return
+        self.last = now
+        rate = done / max(now - self.t0, 1e-9)
+        eta = (self.total - done) / rate if rate > 0 else float("inf")
+        print(
+            f"{self.label}: {done}/{self.total} steps ({100 * done / self.total:.0f}%), "
+            f"{rate:.1f} steps/s, {eta:.0f} s left",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def _controller(name: str, world, seed: int, noise: float):  # noqa: ANN001, ANN202
+    from rdlnav.control import ExpertCfg, ExpertController, RandomWalkController
+
+    if name == "expert":
+        return ExpertController(world, ExpertCfg(noise=noise), seed=seed)
+    return RandomWalkController(seed=seed)
+
+
+def _failure_table(failures: dict[str, int], steps: int) -> str:
+    width = max(len(k) for k in failures)
+    lines = [f"{'failure':<{width}}  {'count':>6}  {'per 100 steps':>13}"]
+    for key, n in failures.items():
+        lines.append(f"{key:<{width}}  {n:>6}  {100 * n / max(steps, 1):>13.1f}")
+    return "\n".join(lines)
+
+
+def _drive(args: argparse.Namespace, *, record: bool) -> int:
+    from rdlnav.control import rollout
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    world = load_world(args.world)
+    sim = Simulation(world)
+    recorder = None
+    if record:
+        from rdlnav.data import Recorder, make_engine, mark_interrupted
+        from rdlnav.settings import get_settings
+
+        db = args.db or get_settings().database_url or get_settings().default_db_path
+        engine = make_engine(db)
+        mark_interrupted(engine)
+        recorder = Recorder(engine)
+    progress = _Progress(args.command, args.steps)
+    per_episode = args.episode_steps or args.steps
+    totals, episodes, done = None, [], 0
+    t0 = time.perf_counter()
+    try:
+        while done < args.steps:
+            n = min(per_episode, args.steps - done)
+            start = args.start + len(episodes)
+            if recorder is not None:
+                recorder.start(
+                    world=world.spec.name,
+                    driver=args.driver,
+                    control_period_s=sim.control_period_s,
+                    operator=args.operator,
+                    tags=args.tag or [],
+                )
+
+            def hook(obs, command, _base=done):  # noqa: ANN001, ANN202
+                if recorder is not None:
+                    recorder.add(obs, command)
+                progress.update(_base + obs.step + 1)
+
+            controller = _controller(args.driver, world, args.seed + len(episodes), args.noise)
+            result = rollout(sim, controller, steps=n, start=start, on_step=hook)
+            if recorder is not None:
+                ep_id = recorder.episode_id
+                episodes.append({"id": ep_id, "frames": recorder.stop()})
+            else:
+                episodes.append({"steps": n})
+            totals = result if totals is None else _merge(totals, result)
+            done += n
+    finally:
+        if recorder is not None and recorder.recording:
+            recorder.stop("interrupted")
+        sim.close()
+    wall_s = time.perf_counter() - t0
+    out = totals.as_dict() | {"wall_s": round(wall_s, 3)}
+    if record:
+        summary = {"db": str(db), "episodes": episodes}
+        print(
+            f"recorded {sum(e['frames'] for e in episodes)} frames in {len(episodes)} "
+            f"episode(s) into {db}"
+        )
+        print(json.dumps(summary) if args.json else _failure_table(out["failures"], out["steps"]))
+        return 0
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(
+            f"{out['steps']} steps, {out['distance_m']:.1f} m, {out['sim_s']:.0f} s simulated "
+            f"in {wall_s:.1f} s ({out['sim_s'] / wall_s:.1f}x real time)"
+        )
+        print(_failure_table(out["failures"], out["steps"]))
+    return 0
+
+
+def _merge(a, b):  # noqa: ANN001, ANN202
+    a.steps += b.steps
+    a.distance_m += b.distance_m
+    a.sim_s += b.sim_s
+    for k, v in b.failures.counts.items():
+        a.failures.counts[k] += v
+    return a
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from rdlnav.bench import run_benchmarks
+
+    return run_benchmarks(world=args.world, steps=args.steps, as_json=args.json)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rdlnav", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp: argparse.ArgumentParser, steps: int) -> None:
+        sp.add_argument(
+            "--world",
+            default="train",
+            help="a world name in worlds/ (train, test) or a path to a world file",
+        )
+        sp.add_argument("--driver", choices=("expert", "random"), default="expert")
+        sp.add_argument("--steps", type=_positive_int, default=steps)
+        sp.add_argument("--seed", type=int, default=0)
+        sp.add_argument("--start", type=int, default=0, help="index of the first start pose")
+        sp.add_argument(
+            "--noise",
+            type=float,
+            default=0.0,
+            help="expert only: human-like mistakes, 0 (none) to 1",
+        )
+        sp.add_argument(
+            "--episode-steps",
+            type=_positive_int,
+            default=None,
+            help="split the drive into episodes of this many steps",
+        )
+        sp.add_argument("--json", action="store_true", help="last line of stdout is JSON")
+
+    run = sub.add_parser("run", help="drive headless and print the failure table")
+    common(run, 1800)
+    collect = sub.add_parser("collect", help="drive headless and record episodes into SQLite")
+    common(collect, 600)
+    collect.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    collect.add_argument("--operator", default=None)
+    collect.add_argument("--tag", action="append", help="a tag for the episodes (repeatable)")
+    bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
+    bench.add_argument("--world", default="train")
+    bench.add_argument("--steps", type=_positive_int, default=150)
+    bench.add_argument("--json", action="store_true")
+    return p
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `rdlnav` console script."""
+    args = _parser().parse_args(argv)
+    from rdlnav._gl import GLUnavailableError
+    from rdlnav.world import WorldFileError
+
+    try:
+        if args.command == "run":
+            return _drive(args, record=False)
+        if args.command == "collect":
+            return _drive(args, record=True)
+        return _bench(args)
+    except WorldFileError as e:
+        print(f"rdlnav: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except GLUnavailableError as e:
+        print(f"rdlnav: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

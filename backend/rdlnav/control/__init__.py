@@ -1,0 +1,19 @@
+"""Controllers: one protocol for everything that drives the robot."""
+
+from rdlnav.control.base import COMMANDS, CommandSet, Controller, OutputMode
+from rdlnav.control.expert import ExpertCfg, ExpertController
+from rdlnav.control.random_walk import RandomWalkCfg, RandomWalkController
+from rdlnav.control.rollout import RolloutResult, rollout
+
+__all__ = [
+    "COMMANDS",
+    "CommandSet",
+    "Controller",
+    "ExpertCfg",
+    "ExpertController",
+    "OutputMode",
+    "RandomWalkCfg",
+    "RandomWalkController",
+    "RolloutResult",
+    "rollout",
+]

@@ -1,0 +1,129 @@
+"""The scripted expert: privileged ground truth in, the paper's three commands out.
+
+It looks at a point `lookahead_m` ahead of the robot and keeps that point at the desired
+distance from the wall; near a big pit on its path the desired distance grows until the robot
+has passed it, so it swings out early and only comes back once clear. With `noise` > 0 it acts
+like a person with a joystick: late reactions, short drifts with the wrong command, and the
+recoveries that follow, so that demonstrations cover mistakes and their corrections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rdlnav.control.base import COMMANDS, CommandSet
+from rdlnav.sim import Observation
+from rdlnav.world import BuiltWorld
+
+__all__ = ["ExpertCfg", "ExpertController"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExpertCfg:
+    """Gains and habits of the scripted expert; noise 0 is the clean ceiling."""
+
+    lookahead_m: float = 1.3
+    far_tolerance_m: float = 0.15
+    near_tolerance_m: float = 0.12
+    pit_clearance_m: float = 0.4
+    pit_approach_m: float = 3.2
+    pit_exit_m: float = 0.6
+    noise: float = 0.0
+    delay_prob: float = 0.35
+    drift_prob: float = 0.06
+    drift_steps: tuple[int, int] = (2, 5)
+    slip_prob: float = 0.02
+    commands: CommandSet = COMMANDS
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Pit:
+    s: float
+    offset: float
+    radius: float
+
+
+class ExpertController:
+    """Wall following with pit avoidance from the world's ground truth."""
+
+    name = "expert"
+
+    def __init__(self, world: BuiltWorld, cfg: ExpertCfg | None = None, *, seed: int = 0) -> None:
+        self.world = world
+        self.cfg = cfg or ExpertCfg()
+        self._rng = np.random.default_rng(seed)
+        pits = world.spec.terrain.pits
+        if pits:
+            s, d = world.route.project(np.array([(p.x, p.y) for p in pits]))
+            self._pits = [
+                _Pit(s=float(si), offset=float(di), radius=p.radius)
+                for si, di, p in zip(s, d, pits, strict=True)
+            ]
+        else:
+            self._pits = []
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev = 0.0
+        self._drift_left = 0
+        self._drift_cmd = 0.0
+
+    def target_offset(self, s: float) -> float:
+        """Desired distance from the wall at arc length s: wider beside a pit on the path."""
+        c, route = self.cfg, self.world.route
+        target = self.world.spec.route.desired_offset_m
+        for pit in self._pits:
+            ahead = (pit.s - s + route.length / 2) % route.length - route.length / 2
+            if not -(pit.radius + c.pit_exit_m) <= ahead <= c.pit_approach_m + pit.radius:
+                continue
+            inner_edge = pit.offset - pit.radius - c.pit_clearance_m
+            if inner_edge < target:  # the pit reaches into the band the robot would drive in
+                target = max(target, pit.offset + pit.radius + c.pit_clearance_m)
+        return target
+
+    def clean_command(self, obs: Observation) -> float:
+        """The command of the noiseless expert for this observation."""
+        c, p = self.cfg, obs.pose
+        yaw = math.radians(p.yaw_deg)
+        q = np.array([[p.x + c.lookahead_m * math.cos(yaw), p.y + c.lookahead_m * math.sin(yaw)]])
+        s_q, d_q = self.world.route.project(q)
+        target = max(self.target_offset(obs.route_s), self.target_offset(float(s_q[0])))
+        error = float(d_q[0]) - target
+        values = self.cfg.commands.values
+        # Round convex corners wide: never turn towards the wall while already too close to it.
+        own_error = obs.wall_distance_m - self.target_offset(obs.route_s)
+        if own_error < -2 * c.near_tolerance_m:
+            return max(values)
+        if own_error < -c.near_tolerance_m and error > c.far_tolerance_m:
+            return self.cfg.commands.snap(0.0)
+        if error > c.far_tolerance_m:
+            return min(values)
+        if error < -c.near_tolerance_m:
+            return max(values)
+        return self.cfg.commands.snap(0.0)
+
+    def act(self, obs: Observation) -> float:
+        command = self.clean_command(obs)
+        if self.cfg.noise > 0:
+            command = self._humanise(command)
+        self._prev = command
+        return command
+
+    def _humanise(self, command: float) -> float:
+        c, rng = self.cfg, self._rng
+        if self._drift_left > 0:
+            self._drift_left -= 1
+            return self._drift_cmd
+        if rng.random() < c.drift_prob * c.noise:
+            others = [v for v in c.commands.values if v != command]
+            self._drift_cmd = float(rng.choice(others))
+            self._drift_left = int(rng.integers(c.drift_steps[0], c.drift_steps[1] + 1)) - 1
+            return self._drift_cmd
+        if command != self._prev and rng.random() < c.delay_prob * c.noise:
+            return self._prev
+        if rng.random() < c.slip_prob * c.noise:
+            return float(rng.choice(c.commands.values))
+        return command

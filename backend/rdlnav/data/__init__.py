@@ -1,0 +1,20 @@
+"""Data: SQLModel tables, database engines and the recorder."""
+
+from rdlnav.data.db import make_engine, mark_interrupted, sqlite_url
+from rdlnav.data.recorder import Recorder, RecorderCfg, RecorderError, encode_frame
+from rdlnav.data.tables import Episode, EpisodeBase, EpisodePublic, EpisodeStatus, Frame
+
+__all__ = [
+    "Episode",
+    "EpisodeBase",
+    "EpisodePublic",
+    "EpisodeStatus",
+    "Frame",
+    "Recorder",
+    "RecorderCfg",
+    "RecorderError",
+    "encode_frame",
+    "make_engine",
+    "mark_interrupted",
+    "sqlite_url",
+]

@@ -1,0 +1,93 @@
+"""SQLModel tables of the recorder: episodes and their frames."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Literal
+
+from sqlalchemy import JSON, Column, LargeBinary, UniqueConstraint
+from sqlmodel import Field, SQLModel
+
+__all__ = ["EpisodeStatus", "Episode", "EpisodeBase", "EpisodePublic", "Frame"]
+
+EpisodeStatus = Literal["recording", "complete", "interrupted"]
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+class EpisodeBase(SQLModel):
+    """What describes an episode (a recorded drive)."""
+
+    world: str = Field(index=True)
+    driver: str
+    operator: str | None = None
+    control_period_s: float
+    notes: str = ""
+    tags: list[str] = Field(default_factory=list, sa_column=Column(JSON, nullable=False))
+    split: str | None = Field(default=None, index=True)
+
+
+class Episode(EpisodeBase, table=True):
+    """An episode row; `status` is recording until the recorder closes it."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    status: str = Field(default="recording", index=True)
+    started_at: datetime = Field(default_factory=_now)
+    ended_at: datetime | None = None
+    frames: int = 0
+    color_format: str = "jpeg"
+    writer_pid: int | None = None
+    writer_host: str | None = None
+    deleted_at: datetime | None = None
+
+
+class EpisodePublic(EpisodeBase):
+    """An episode as the API returns it."""
+
+    id: int
+    status: str
+    started_at: datetime
+    ended_at: datetime | None
+    frames: int
+
+
+class Frame(SQLModel, table=True):
+    """One control step. Arrays are little-endian float32 bytes unless noted.
+
+    depth_png: 16-bit PNG, millimetres (0 = no return). color: JPEG or PNG (episode.color_format).
+    qpos, qvel: float64. imu: gyro(3), acc(3), quat(4). grid: the 96 depth-grid values.
+    expert: the 4 expert features. guide_cells: 48 bytes, 1 where the guideline was detected.
+    """
+
+    __table_args__ = (UniqueConstraint("episode_id", "index"),)
+
+    id: int | None = Field(default=None, primary_key=True)
+    episode_id: int = Field(foreign_key="episode.id", index=True)
+    index: int
+    t: float
+    command: float
+    x: float
+    y: float
+    z: float
+    yaw_deg: float
+    roll_deg: float
+    pitch_deg: float
+    speed_mps: float
+    wall_distance_m: float
+    route_s: float
+    reset: bool = False
+    no_visible_trajectory: bool = False
+    lost_trajectory: bool = False
+    falling: bool = False
+    too_near_wall: bool = False
+    too_far_wall: bool = False
+    qpos: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    qvel: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    imu: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    grid: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    expert: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    guide_cells: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    depth_png: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+    color: bytes = Field(sa_column=Column(LargeBinary, nullable=False))

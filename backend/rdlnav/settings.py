@@ -1,0 +1,39 @@
+"""Application settings: read once from the environment (prefix RDLNAV_), defaults run embedded."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["PROJECT_ROOT", "Settings", "get_settings"]
+
+# The package lives in backend/rdlnav/ of the project; worlds/, datasets/, models/ sit beside it.
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+
+
+class Settings(BaseSettings):
+    """Where worlds, recordings and models live. Override with RDLNAV_<NAME> variables."""
+
+    model_config = SettingsConfigDict(env_prefix="RDLNAV_", extra="ignore")
+
+    worlds_dir: Path = PROJECT_ROOT / "worlds"
+    datasets_dir: Path = PROJECT_ROOT / "datasets"
+    models_dir: Path = PROJECT_ROOT / "models"
+    database_url: str | None = None
+
+    @property
+    def default_db_path(self) -> Path:
+        """The SQLite file used when neither --db nor RDLNAV_DATABASE_URL is given."""
+        return self.datasets_dir / "rdlnav.db"
+
+    @property
+    def robot_xml(self) -> Path:
+        return self.worlds_dir / "robot.xml"
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process-wide settings, read from the environment on first use."""
+    return Settings()

@@ -1,0 +1,226 @@
+"""The world file format: a human-editable TOML document, validated into frozen models.
+
+The format is documented for users in worlds/README.md; this module is its single source of
+truth. Every key is checked: an unknown key, a wrong type or a value out of range is refused
+with an error that names the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+__all__ = [
+    "Circle",
+    "FailureSpec",
+    "GuidelineSpec",
+    "Hill",
+    "RouteSpec",
+    "StartSpec",
+    "TerrainSpec",
+    "WorldFileError",
+    "WorldSpec",
+    "load_world_spec",
+    "resolve_world_path",
+]
+
+# Sizes a sane world never exceeds; they keep a typo from asking for gigabytes of heightfield.
+MAX_TERRAIN_SIDE_M = 400.0
+MAX_TERRAIN_CELLS = 6_000_000
+CLOSE_TOLERANCE_M = 0.01
+
+Metres = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class WorldFileError(ValueError):
+    """A world file that cannot be used; the message names the file and the offending key."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class Hill(_Strict):
+    """A smooth Gaussian bump (positive height) or dip (negative height)."""
+
+    x: Metres
+    y: Metres
+    radius: Annotated[float, Field(gt=0, le=100)]
+    height: Annotated[float, Field(ge=-5, le=5)]
+
+
+class Circle(_Strict):
+    """A round depression: a small hole the robot drives over, or a big pit it must avoid."""
+
+    x: Metres
+    y: Metres
+    radius: Annotated[float, Field(gt=0, le=20)]
+    depth: Annotated[float, Field(gt=0, le=10)]
+
+
+class TerrainSpec(_Strict):
+    """The heightfield: a rough base, hills, small holes and big pits."""
+
+    size: tuple[Positive, Positive]
+    center: tuple[Metres, Metres] = (0.0, 0.0)
+    resolution: Annotated[float, Field(ge=0.02, le=1.0)] = 0.1
+    tile_m: Annotated[float, Field(ge=1.0, le=50.0)] = 4.0
+    seed: Annotated[int, Field(ge=0)] = 0
+    roughness_amplitude: Annotated[float, Field(ge=0, le=1.0)] = 0.03
+    roughness_scale: Annotated[float, Field(gt=0, le=20.0)] = 0.4
+    smooth_band_m: Annotated[float, Field(ge=0, le=5.0)] = 0.9
+    color: tuple[float, float, float] = (0.45, 0.37, 0.27)
+    hills: list[Hill] = []
+    holes: list[Circle] = []
+    pits: list[Circle] = []
+
+    @field_validator("size")
+    @classmethod
+    def _size_bounded(cls, size: tuple[float, float]) -> tuple[float, float]:
+        if max(size) > MAX_TERRAIN_SIDE_M:
+            raise ValueError(f"each side must be at most {MAX_TERRAIN_SIDE_M} m")
+        return size
+
+    @model_validator(mode="after")
+    def _cells_bounded(self) -> TerrainSpec:
+        cells = (self.size[0] / self.resolution) * (self.size[1] / self.resolution)
+        if cells > MAX_TERRAIN_CELLS:
+            raise ValueError(
+                f"size/resolution gives {cells:,.0f} heightfield cells, more than "
+                f"{MAX_TERRAIN_CELLS:,}; use a coarser resolution or a smaller terrain"
+            )
+        return self
+
+
+class RouteSpec(_Strict):
+    """The wall: a closed polyline, listed in the direction of travel, robot on its left.
+
+    Each vertex is [x, y] or [x, y, r]: r > 0 rounds that corner into an arc of radius r.
+    """
+
+    points: list[tuple[Metres, Metres] | tuple[Metres, Metres, NonNegative]]
+    wall_height: Annotated[float, Field(gt=0, le=5)] = 0.6
+    wall_thickness: Annotated[float, Field(gt=0, le=2)] = 0.15
+    wall_color: tuple[float, float, float] = (0.62, 0.62, 0.66)
+    desired_offset_m: Annotated[float, Field(gt=0, le=10)] = 0.95
+
+    @field_validator("points")
+    @classmethod
+    def _closed(cls, points: list[tuple[float, ...]]) -> list[tuple[float, ...]]:
+        if len(points) < 4:
+            raise ValueError(
+                "a closed route needs at least 3 distinct vertices plus the closing one"
+            )
+        (x0, y0), (xn, yn) = points[0][:2], points[-1][:2]
+        gap = math.hypot(xn - x0, yn - y0)
+        if gap > CLOSE_TOLERANCE_M:
+            raise ValueError(
+                f"the route does not close: the last vertex ({xn}, {yn}) is {gap:.2f} m from "
+                f"the first ({x0}, {y0}); repeat the first vertex at the end"
+            )
+        return points
+
+
+class GuidelineSpec(_Strict):
+    """The coloured line painted on the ground beside the wall, on the robot's side."""
+
+    color: tuple[
+        Annotated[float, Field(ge=0, le=1)],
+        Annotated[float, Field(ge=0, le=1)],
+        Annotated[float, Field(ge=0, le=1)],
+    ] = (1.0, 0.85, 0.0)
+    offset_m: Annotated[float, Field(gt=0, le=5)] = 0.45
+    width_m: Annotated[float, Field(gt=0, le=1)] = 0.1
+
+
+class StartSpec(_Strict):
+    """A start pose on the route: arc length s from the first vertex, offset from the wall."""
+
+    s: NonNegative
+    offset_m: Annotated[float, Field(gt=0, le=10)] | None = None
+
+
+class FailureSpec(_Strict):
+    """Thresholds of the failure counters (SPEC section 4); see worlds/README.md."""
+
+    near_m: Annotated[float, Field(gt=0, le=10)] = 0.7
+    far_m: Annotated[float, Field(gt=0, le=20)] = 2.4
+    lost_after_steps: Annotated[int, Field(ge=1, le=100_000)] = 110
+    tilt_deg: Annotated[float, Field(gt=0, lt=180)] = 40.0
+    fall_depth_m: Annotated[float, Field(gt=0, le=10)] = 0.22
+
+    @model_validator(mode="after")
+    def _band_ordered(self) -> FailureSpec:
+        if self.near_m >= self.far_m:
+            raise ValueError(f"near_m ({self.near_m}) must be smaller than far_m ({self.far_m})")
+        return self
+
+
+class WorldSpec(_Strict):
+    """One world file."""
+
+    name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    terrain: TerrainSpec
+    route: RouteSpec
+    guideline: GuidelineSpec = GuidelineSpec()
+    starts: Annotated[list[StartSpec], Field(min_length=1)]
+    failures: FailureSpec = FailureSpec()
+
+    @model_validator(mode="after")
+    def _coherent(self) -> WorldSpec:
+        if self.guideline.offset_m >= self.failures.far_m:
+            raise ValueError(
+                "guideline.offset_m must lie inside the admissible band (< failures.far_m)"
+            )
+        return self
+
+
+def _format_loc(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _explain(path: Path, err: ValidationError) -> WorldFileError:
+    lines = []
+    for e in err.errors():
+        key = _format_loc(tuple(e["loc"]))
+        msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+        lines.append(f"{path}: {key}: {msg}")
+    return WorldFileError("\n".join(lines))
+
+
+def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
+    """Resolve a world name (`train`, `test`) in worlds_dir, or any path to a world file."""
+    candidate = Path(world)
+    if candidate.suffix == ".toml" or candidate.parent != Path("."):
+        if not candidate.is_file():
+            raise WorldFileError(f"{candidate}: no such world file")
+        return candidate
+    named = worlds_dir / f"{world}.toml"
+    if named.is_file():
+        return named
+    known = sorted(p.stem for p in worlds_dir.glob("*.toml"))
+    raise WorldFileError(f"unknown world {str(world)!r}: known worlds in {worlds_dir} are {known}")
+
+
+def load_world_spec(path: Path) -> WorldSpec:
+    """Read and validate one world file; raises WorldFileError naming the file and key."""
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise WorldFileError(f"{path}: not valid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise WorldFileError(f"{path}: cannot read: {e}") from None
+    try:
+        return WorldSpec.model_validate(raw)
+    except ValidationError as e:
+        raise _explain(path, e) from None

@@ -1,0 +1,46 @@
+"""The `rdlnav` command end to end on a tiny world."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rdlnav.cli import main
+from rdlnav.sim import FAILURE_KEYS
+
+
+def test_run_json(tiny_world_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["run", "--world", str(tiny_world_path), "--steps", "12", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(out) == {"steps", "distance_m", "sim_s", "wall_s", "failures"}
+    assert tuple(out["failures"]) == FAILURE_KEYS
+    assert out["steps"] == 12 and out["sim_s"] == pytest.approx(4.8)
+    assert out["distance_m"] == pytest.approx(4.8 * 0.4, rel=0.25)
+
+
+def test_collect_json(tiny_world_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "c.db"
+    assert (
+        main(
+            [
+                "collect",
+                "--world",
+                str(tiny_world_path),
+                "--driver",
+                "random",
+                "--steps",
+                "10",
+                "--episode-steps",
+                "4",
+                "--db",
+                str(db),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["db"] == str(db)
+    assert [e["frames"] for e in out["episodes"]] == [4, 4, 2]

@@ -1,0 +1,92 @@
+"""World file parsing: bad files get one clear error naming the file and the key."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from tests.conftest import TINY_WORLD, write_world
+
+from rdlnav.cli import main
+from rdlnav.world import WorldFileError, list_worlds, load_world, load_world_spec
+
+
+def _bad(tmp_path: Path, old: str, new: str) -> Path:
+    text = TINY_WORLD.format(extra_terrain="")
+    assert old in text
+    return write_world(tmp_path, text=text.replace(old, new))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "words"),
+    [
+        ("seed = 1", "seed = 1\nbumpiness = 3", "terrain.bumpiness", "unknown key"),
+        ("resolution = 0.1", 'resolution = "fine"', "terrain.resolution", "number"),
+        ("resolution = 0.1", "resolution = 5.0", "terrain.resolution", "less than or equal"),
+        ("[-4, -4], [-4, 4]]", "[-4, -4], [-4, 3]]", "route.points", "does not close"),
+        ("size = [16.0, 16.0]", "size = [16.0, -1.0]", "terrain.size[1]", "greater than 0"),
+        (
+            "seed = 1",
+            "seed = 1\npits = [{x = 0, y = 0, radius = -1, depth = 1}]",
+            "terrain.pits[0].radius",
+            "greater than 0",
+        ),
+        (
+            "seed = 1",
+            "seed = 1\nhills = [{x = nan, y = 0, radius = 1, height = 1}]",
+            "terrain.hills[0].x",
+            "finite",
+        ),
+        (
+            "size = [16.0, 16.0]\nresolution = 0.1",
+            "size = [100.0, 100.0]\nresolution = 0.02",
+            "terrain",
+            "heightfield cells",
+        ),
+    ],
+)
+def test_bad_world_file_names_file_and_key(
+    tmp_path: Path, old: str, new: str, key: str, words: str
+) -> None:
+    path = _bad(tmp_path, old, new)
+    with pytest.raises(WorldFileError) as err:
+        load_world_spec(path)
+    message = str(err.value)
+    assert str(path) in message and key in message and words in message
+
+
+def test_invalid_toml_is_reported(tmp_path: Path) -> None:
+    path = write_world(tmp_path, text="name = \n")
+    with pytest.raises(WorldFileError, match="not valid TOML"):
+        load_world_spec(path)
+
+
+def test_cli_exits_2_without_traceback(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = _bad(tmp_path, "seed = 1", "seed = 1\nbumpiness = 3")
+    assert main(["run", "--world", str(path), "--steps", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "terrain.bumpiness: unknown key" in err and "Traceback" not in err
+
+
+def test_unknown_world_name_lists_known_ones(capsys: pytest.CaptureFixture) -> None:
+    assert main(["run", "--world", "atlantis", "--steps", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown world 'atlantis'" in err and "train" in err and "test" in err
+
+
+def test_fillet_too_big_for_its_segments(tmp_path: Path) -> None:
+    path = _bad(tmp_path, "[[-4, 4], [4, 4],", "[[-4, 4], [4, 4, 9],")
+    with pytest.raises(WorldFileError, match=r"route.points\[1\]: corner radius 9"):
+        load_world(path)
+
+
+def test_shipped_worlds_meet_the_design_brief() -> None:
+    assert {"train", "test"} <= set(list_worlds())
+    for name in ("train", "test"):
+        world = load_world(name)
+        assert world.route.length >= 150
+        assert len(world.spec.terrain.pits) >= 8 and len(world.spec.terrain.holes) >= 15
+        _, pit_offsets = world.route.project([(p.x, p.y) for p in world.spec.terrain.pits])
+        assert (abs(pit_offsets) < 4).all(), "every pit lies near the route"
+    train, test = load_world("train"), load_world("test")
+    assert train.spec.route.points != test.spec.route.points
