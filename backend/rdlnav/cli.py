@@ -51,7 +51,7 @@ def _failure_table(failures: dict[str, int], steps: int) -> str:
 
 
 def _drive(args: argparse.Namespace, *, record: bool) -> int:
-    from rdlnav.control import rollout
+    from rdlnav.control import RolloutResult, rollout
     from rdlnav.sim import Simulation
     from rdlnav.world import load_world
 
@@ -68,7 +68,7 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
         recorder = Recorder(engine)
     progress = _Progress(args.command, args.steps)
     per_episode = args.episode_steps or args.steps
-    totals, episodes, done = None, [], 0
+    totals, episodes, done = RolloutResult(), [], 0
     t0 = time.perf_counter()
     try:
         while done < args.steps:
@@ -95,7 +95,7 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
                 episodes.append({"id": ep_id, "frames": recorder.stop()})
             else:
                 episodes.append({"steps": n})
-            totals = result if totals is None else _merge(totals, result)
+            totals.extend(result)
             done += n
     finally:
         if recorder is not None and recorder.recording:
@@ -120,15 +120,6 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
         )
         print(_failure_table(out["failures"], out["steps"]))
     return 0
-
-
-def _merge(a, b):  # noqa: ANN001, ANN202
-    a.steps += b.steps
-    a.distance_m += b.distance_m
-    a.sim_s += b.sim_s
-    for k, v in b.failures.counts.items():
-        a.failures.counts[k] += v
-    return a
 
 
 def _bench(args: argparse.Namespace) -> int:

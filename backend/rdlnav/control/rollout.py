@@ -24,6 +24,15 @@ class RolloutResult:
     failures: FailureCounts = field(default_factory=FailureCounts)
     path: list[tuple[float, float]] = field(default_factory=list)
 
+    def extend(self, other: RolloutResult) -> None:
+        """Add another drive's totals to these (one run split into episodes)."""
+        self.steps += other.steps
+        self.distance_m += other.distance_m
+        self.sim_s += other.sim_s
+        for key, n in other.failures.counts.items():
+            self.failures.counts[key] += n
+        self.path += other.path
+
     def as_dict(self) -> dict:
         return {
             "steps": self.steps,

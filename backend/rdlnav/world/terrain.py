@@ -92,6 +92,29 @@ def _depressions(xx: np.ndarray, yy: np.ndarray, circles: list[Circle]) -> np.nd
     return out
 
 
+def _wall_distance(
+    route: Route, x0: float, y0: float, res: float, shape: tuple[int, int]
+) -> np.ndarray:
+    """Unsigned distance from each grid point to the wall line, to within about one cell.
+
+    A distance transform of the rasterised route: milliseconds, where exact point-to-polyline
+    distances for a quarter of a million grid points take seconds.
+    """
+    shift = 4
+    pixels = np.round((route.vertices - (x0, y0)) / res * (1 << shift)).astype(np.int32)
+    canvas = np.full(shape, 255, dtype=np.uint8)
+    cv2.polylines(
+        canvas,
+        [pixels.reshape(-1, 1, 2)],
+        isClosed=True,
+        color=0,
+        thickness=1,
+        lineType=cv2.LINE_8,
+        shift=shift,
+    )
+    return cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * res
+
+
 def generate_terrain(spec: TerrainSpec, route: Route) -> Terrain:
     """Build the heightfield of a world: deterministic for a given spec."""
     xs, ys, nx, ny = _grid(spec)
@@ -100,8 +123,8 @@ def generate_terrain(spec: TerrainSpec, route: Route) -> Terrain:
     if spec.smooth_band_m > 0:
         # The guideline is paint on the ground: keep the ground by the wall smooth so that it
         # lies flat, while the roughness returns a little farther out.
-        _, dist = route.project(np.column_stack([xx.ravel(), yy.ravel()]))
-        fade = np.clip(np.abs(dist.reshape(ny, nx)) / spec.smooth_band_m, 0.0, 1.0)
+        dist = _wall_distance(route, float(xs[0]), float(ys[0]), spec.resolution, (ny, nx))
+        fade = np.clip(dist / spec.smooth_band_m, 0.0, 1.0)
         rough *= fade * fade * (3 - 2 * fade)
     hills = np.zeros_like(xx)
     for h in spec.hills:
