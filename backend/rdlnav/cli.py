@@ -122,6 +122,23 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
     return 0
 
 
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from rdlnav.api import AppCfg, create_app
+    from rdlnav.settings import get_settings
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    settings = get_settings()
+    load_world_spec(resolve_world_path(args.world, settings.worlds_dir))  # fail fast, exit 2
+    db = args.db or settings.database_url or settings.default_db_path
+    app = create_app(AppCfg(world=args.world, db=db, viser_port=args.viser_port))
+    shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+    print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_max_size=1 << 20)
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from rdlnav.bench import run_benchmarks
 
@@ -163,6 +180,21 @@ def _parser() -> argparse.ArgumentParser:
     collect.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
     collect.add_argument("--operator", default=None)
     collect.add_argument("--tag", action="append", help="a tag for the episodes (repeatable)")
+    serve = sub.add_parser("serve", help="start the web app: 3D view, teleop, recording")
+    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument(
+        "--world",
+        default="train",
+        help="a world name in worlds/ (train, test) or a path to a world file",
+    )
+    serve.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    serve.add_argument(
+        "--viser-port",
+        type=int,
+        default=0,
+        help="loopback port of the internal 3D-view server (default: any free)",
+    )
     bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
     bench.add_argument("--world", default="train")
     bench.add_argument("--steps", type=_positive_int, default=150)
@@ -188,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
             return _drive(args, record=False)
         if args.command == "collect":
             return _drive(args, record=True)
+        if args.command == "serve":
+            return _serve(args)
         return _bench(args)
     except WorldFileError as e:
         print(f"rdlnav: error: {e}", file=sys.stderr)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import pytest
-from tests.conftest import write_world
 
 from rdlnav.sim import Simulation
 from rdlnav.world import load_world
+from tests.conftest import write_world
 
 
 def _dyaw(a: float, b: float) -> float:

@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from tests.conftest import TINY_WORLD, write_world
 
 from rdlnav.cli import main
 from rdlnav.world import WorldFileError, list_worlds, load_world, load_world_spec
+from tests.conftest import TINY_WORLD, write_world
 
 
 def _bad(tmp_path: Path, old: str, new: str) -> Path:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.conftest import write_world
 
 from rdlnav.world import load_world
 from rdlnav.world.terrain import _wall_distance
+from tests.conftest import write_world
 
 
 def test_wall_distance_matches_exact_projection(tiny_world) -> None:  # noqa: ANN001

@@ -115,6 +115,8 @@ class Simulation:
         }
         self._substeps = max(1, round(self.cfg.control_period_s / m.opt.timestep))
         self.step_index = 0
+        self.step_command = 0.0
+        self._period_yaw = 0.0
         self.last: Observation | None = None
 
     @property
@@ -166,6 +168,17 @@ class Simulation:
 
     # -- stepping ----------------------------------------------------------------------------
 
+    def kinematics(self) -> tuple[float, float, float, float, float]:
+        """(x, y, yaw in degrees, ground speed in m/s, yaw rate in degrees/s) right now."""
+        q, v = self.data.qpos, self.data.qvel
+        return (
+            float(q[self._qadr]),
+            float(q[self._qadr + 1]),
+            math.degrees(self._yaw()),
+            float(np.hypot(v[self._vadr], v[self._vadr + 1])),
+            math.degrees(float(v[self._vadr + 5])),
+        )
+
     def _yaw(self) -> float:
         w, x, y, z = self.data.qpos[self._qadr + 3 : self._qadr + 7]
         return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
@@ -178,21 +191,53 @@ class Simulation:
             d.ctrl[self._right] = right
             mujoco.mj_step(m, d)
 
-    def set_command(self, command_deg: float) -> None:
-        """Make `command_deg` the heading change in effect, starting now."""
-        self.heading.set_target(self._yaw() + math.radians(command_deg))
+    @property
+    def needs_recovery(self) -> bool:
+        """The last observation shows a fall or a lost trajectory."""
+        return self.last is not None and self.last.failures.needs_reset
+
+    def recover(self) -> Observation:
+        """The supervisor's step: put the robot back on the route and observe."""
+        self._supervisor_reset()
+        self.step_index += 1
+        return self._observe(reset=True)
+
+    def begin_step(self, command_deg: float) -> None:
+        """Start a control step: the target heading becomes the heading now plus the command."""
+        self._period_yaw = self._yaw()
+        self.relabel(command_deg)
+
+    def relabel(self, command_deg: float) -> None:
+        """Change the command of the step in progress, as if it had been chosen at its start.
+
+        The target heading is measured from the heading at the start of the step, so a late
+        change still ends the step where a controller choosing it on time would have.
+        """
+        self.step_command = float(command_deg)
+        self.heading.set_target(self._period_yaw + math.radians(command_deg))
+
+    def advance(self, seconds: float) -> None:
+        """Run the physics (and the heading loop) for `seconds` of simulated time."""
+        self._advance(seconds)
+
+    def end_step(self) -> Observation:
+        """Finish the control step: the command joins the history, and the robot is observed."""
+        self.perception.record_command(self.step_command)
+        self.step_index += 1
+        return self._observe(reset=False)
 
     def step(self, command_deg: float) -> Observation:
         """Run one control step with the given heading change (degrees) and observe."""
-        if self.last is not None and self.last.failures.needs_reset:
-            self._supervisor_reset()
-            self.step_index += 1
-            return self._observe(reset=True)
-        self.set_command(command_deg)
+        if self.needs_recovery:
+            return self.recover()
+        self.begin_step(command_deg)
         self._advance(self.control_period_s)
-        self.perception.record_command(command_deg)
-        self.step_index += 1
-        return self._observe(reset=False)
+        return self.end_step()
+
+    def render_view(self) -> tuple[np.ndarray, np.ndarray, Features]:
+        """Camera images and features of the state now, for display; changes nothing."""
+        rgb, depth = self.camera.capture(self.data)
+        return rgb.copy(), depth, self.perception.compute(rgb, depth)
 
     # -- sensing -----------------------------------------------------------------------------
 

@@ -1,0 +1,94 @@
+"""The FastAPI app: the lifespan builds the simulation, the 3D view and the tab hub."""
+
+from __future__ import annotations
+
+import logging
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import viser
+from fastapi import FastAPI, WebSocket
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
+
+from rdlnav.api import routes, viser_proxy
+from rdlnav.api.ws import ClientHub
+from rdlnav.data import make_engine, mark_interrupted
+from rdlnav.live import LiveCfg, LiveSession
+from rdlnav.settings import PROJECT_ROOT
+from rdlnav.viewer import ViewerStreamer
+
+__all__ = ["AppCfg", "create_app"]
+
+log = logging.getLogger(__name__)
+FRONTEND = PROJECT_ROOT / "frontend"
+
+
+@dataclass(frozen=True, kw_only=True)
+class AppCfg:
+    """What `rdlnav serve` configures."""
+
+    world: str = "train"
+    db: str | Path
+    viser_port: int = 0
+    live: LiveCfg | None = None
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def create_app(cfg: AppCfg) -> FastAPI:
+    """The web app; nothing starts until the lifespan runs."""
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):  # noqa: ANN202
+        engine = make_engine(cfg.db)
+        interrupted = mark_interrupted(engine)
+        if interrupted:
+            log.warning(
+                "episodes left recording by a dead process marked interrupted: %s", interrupted
+            )
+        viser_port = cfg.viser_port or _free_port()
+        server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
+        live = LiveSession(cfg.live or LiveCfg(world=cfg.world), engine=engine)
+        live.start()
+        streamer = ViewerStreamer(server, live)
+        streamer.start()
+        hub = ClientHub(live)
+        hub.start()
+        app.state.engine, app.state.live, app.state.hub = engine, live, hub
+        app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer
+        try:
+            yield
+        finally:
+            await hub.stop()
+            streamer.stop()
+            live.stop()
+            server.stop()
+            engine.dispose()
+
+    app = FastAPI(
+        title="rdlnav",
+        version="0.1.0",
+        lifespan=lifespan,
+        description="Drive, record and (soon) train the RDL off-road navigator.",
+    )
+    app.include_router(routes.router)
+    app.include_router(viser_proxy.router)
+
+    @app.websocket("/ws")
+    async def teleop(ws: WebSocket) -> None:
+        await ws.app.state.hub.serve(ws)
+
+    @app.get("/", include_in_schema=False)
+    def index() -> FileResponse:
+        return FileResponse(FRONTEND / "index.html")
+
+    app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
+    return app

@@ -1,0 +1,122 @@
+"""The HTTP API: thin routes that validate, enqueue a command or read the database."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+from fastapi import APIRouter, HTTPException, Request
+from sqlmodel import select
+
+from rdlnav.api.deps import DbDep, LiveDep
+from rdlnav.api.schemas import (
+    ControlRequest,
+    DriveRequest,
+    EpisodePublic,
+    Health,
+    RecordingStart,
+    RecordingStarted,
+    RecordingStopped,
+    StatePublic,
+    WorldRequest,
+)
+from rdlnav.data import Episode
+from rdlnav.live import DRIVERS, LiveSession, SessionError
+from rdlnav.live import commands as cmd
+from rdlnav.world import WorldFileError, list_worlds
+
+__all__ = ["router", "run_command"]
+
+router = APIRouter(prefix="/api")
+
+
+async def run_command(live: LiveSession, command: cmd.Command, timeout: float = 60.0) -> Any:
+    """Enqueue a command and await its result; refusals become HTTP errors."""
+    live.submit(command)
+    try:
+        return await asyncio.wait_for(asyncio.wrap_future(command.reply), timeout)
+    except SessionError as e:
+        raise HTTPException(409, str(e)) from None
+    except WorldFileError as e:
+        raise HTTPException(400, str(e)) from None
+    except TimeoutError:
+        raise HTTPException(504, "the simulation did not answer in time") from None
+
+
+@router.get("/health")
+def health(request: Request) -> Health:
+    live: LiveSession = request.app.state.live
+    world = live.world.spec.name if live.world else None
+    return Health(status="ok" if live.alive else "degraded", simulation=live.alive, world=world)
+
+
+@router.get("/state")
+def state(live: LiveDep) -> StatePublic:
+    return StatePublic.model_validate(live.state)
+
+
+@router.post("/drive")
+async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
+    if body.driver not in DRIVERS:
+        raise HTTPException(
+            422, f"driver: unknown driver {body.driver!r}; choose one of {', '.join(DRIVERS)}"
+        )
+    await run_command(live, cmd.SetDriver(driver=body.driver))
+    return StatePublic.model_validate(live.state)
+
+
+@router.post("/control")
+async def control(body: ControlRequest, live: LiveDep) -> StatePublic:
+    await run_command(live, cmd.Action(kind=body.action))
+    return StatePublic.model_validate(live.state)
+
+
+@router.post("/recording/start")
+async def recording_start(live: LiveDep, body: RecordingStart | None = None) -> RecordingStarted:
+    body = body or RecordingStart()
+    ep = await run_command(
+        live, cmd.StartRecording(operator=body.operator, notes=body.notes, tags=body.tags)
+    )
+    return RecordingStarted(episode_id=ep)
+
+
+@router.post("/recording/stop")
+async def recording_stop(live: LiveDep) -> RecordingStopped:
+    return RecordingStopped(**await run_command(live, cmd.StopRecording()))
+
+
+@router.get("/episodes")
+def episodes(db: DbDep, limit: int = 200) -> list[EpisodePublic]:
+    rows = db.exec(
+        select(Episode)
+        .where(Episode.deleted_at.is_(None))  # type: ignore[union-attr]
+        .order_by(Episode.id.desc())
+        .limit(min(max(limit, 1), 1000))
+    ).all()  # type: ignore[union-attr]
+    return [EpisodePublic.model_validate(e, from_attributes=True) for e in rows]
+
+
+@router.get("/worlds")
+def worlds() -> list[str]:
+    return list_worlds()
+
+
+@router.post("/world")
+async def switch_world(body: WorldRequest, live: LiveDep) -> StatePublic:
+    if body.world not in list_worlds():
+        raise HTTPException(
+            404, f"world: no world named {body.world!r} in worlds/; known: {list_worlds()}"
+        )
+    await run_command(live, cmd.SwitchWorld(world=body.world), timeout=120)
+    return StatePublic.model_validate(live.state)
+
+
+@router.get("/metrics")
+def metrics(request: Request, live: LiveDep) -> dict[str, float | int | None]:
+    """Live performance figures: real-time factor, viewer pose updates, overrun ticks."""
+    return {
+        "real_time_factor": live.state.get("real_time_factor"),
+        "viewer_updates_per_s": round(request.app.state.streamer.updates_per_s, 2),
+        "tick_overruns": live.tick_overruns,
+        "tabs": len(request.app.state.hub.clients),
+    }

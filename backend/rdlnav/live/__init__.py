@@ -1,0 +1,25 @@
+"""The live session: the simulation thread of the web app, its commands and the keyboard driver."""
+
+from rdlnav.live import commands
+from rdlnav.live.keyboard import KeyboardController
+from rdlnav.live.session import (
+    DRIVERS,
+    CameraFrame,
+    LiveCfg,
+    LiveSession,
+    RobotPoses,
+    SessionError,
+    depth_colormap,
+)
+
+__all__ = [
+    "DRIVERS",
+    "CameraFrame",
+    "KeyboardController",
+    "LiveCfg",
+    "LiveSession",
+    "RobotPoses",
+    "SessionError",
+    "commands",
+    "depth_colormap",
+]

@@ -1,0 +1,434 @@
+"""The live session: the one thread that owns the simulation while the web app runs.
+
+Web handlers, websocket messages and viser callbacks call `submit()` with a typed command; the
+thread drains the queue every tick (20 ms of simulated time, paced to the wall clock), runs the
+physics, and at each control-period boundary observes, asks the driver for a command and hands
+the finished step to the recorder. Everything it shows the outside world is published as
+immutable snapshots (`state`, `frame`, `poses`) that readers take without locks.
+
+Keyboard timing: a steering key pressed in the middle of a control step takes effect at once:
+the step is relabelled with the new command and its target heading becomes the heading at the
+step's start plus that command (`Simulation.relabel`). The heading loop turns the robot within
+about a tenth of a second, so the step ends where a controller choosing that command at the
+step's start would have ended it, and the recorded (observation, command) pair says exactly
+that. Releasing a key takes effect at the next step, so a turn once begun is never undone.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import queue
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+from sqlalchemy import Engine, delete
+from sqlmodel import Session
+
+from rdlnav.control import Controller, ExpertController, RandomWalkController
+from rdlnav.data import Episode, Frame, Recorder
+from rdlnav.live import commands as cmd
+from rdlnav.live.keyboard import KeyboardController
+from rdlnav.sim import FailureCounts, Observation, SimCfg, Simulation
+from rdlnav.world import BuiltWorld, WorldFileError, load_world
+
+__all__ = ["DRIVERS", "LiveCfg", "LiveSession", "SessionError"]
+
+log = logging.getLogger(__name__)
+
+DRIVERS = ("keyboard", "expert", "random")
+_ROBOT_BODIES = ("robot", "wheel_fl", "wheel_rl", "wheel_fr", "wheel_rr")
+
+
+class SessionError(RuntimeError):
+    """A command that cannot be carried out; the message says why."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class LiveCfg:
+    """How the live loop runs."""
+
+    world: str = "train"
+    tick_s: float = 0.02
+    frame_hz: float = 6.0
+    trail_every_s: float = 0.25
+    trail_max: int = 4000
+    sim: SimCfg = SimCfg()
+    ready_timeout_s: float = 120.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraFrame:
+    """The latest camera images for display, JPEG-encoded, with the detected guideline cells."""
+
+    version: int
+    rgb_jpeg: bytes
+    depth_jpeg: bytes
+    guide_cells: list[list[bool]]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotPoses:
+    """World poses of the robot's bodies (position, wxyz quaternion) and the trail so far."""
+
+    version: int
+    world_version: int
+    bodies: dict[str, tuple[tuple[float, float, float], tuple[float, float, float, float]]]
+    trail: tuple[tuple[float, float, float], ...]
+
+
+def _jpeg(image: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 85])
+    if not ok:
+        raise RuntimeError("JPEG encoding failed")
+    return buf.tobytes()
+
+
+def depth_colormap(depth_m: np.ndarray, max_m: float) -> np.ndarray:
+    """A BGR colour image of a depth map (near: red, far: blue), for display only."""
+    scaled = np.clip(1.0 - np.nan_to_num(depth_m, nan=max_m) / max_m, 0.0, 1.0)
+    return cv2.applyColorMap((scaled * 255).astype(np.uint8), cv2.COLORMAP_JET)
+
+
+class LiveSession:
+    """Owns the Simulation on its own thread; everything else talks to it through commands."""
+
+    def __init__(self, cfg: LiveCfg, *, engine: Engine) -> None:
+        self.cfg = cfg
+        self.engine = engine
+        self._queue: queue.Queue[cmd.Command] = queue.Queue()
+        self._stop = threading.Event()
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="rdlnav-sim", daemon=True)
+        self._init_error: BaseException | None = None
+        self.keyboard = KeyboardController()
+        self.state: dict[str, Any] = {}
+        self.frame: CameraFrame | None = None
+        self.poses: RobotPoses | None = None
+        self.world: BuiltWorld | None = None
+        self.world_version = 0
+        self.alive = False
+        self.tick_overruns = 0
+
+    # -- outside the thread --------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Start the thread and wait until the first world is loaded (or fails to load)."""
+        self._thread.start()
+        if not self._ready.wait(self.cfg.ready_timeout_s):
+            raise SessionError("the simulation did not start in time")
+        if self._init_error is not None:
+            raise self._init_error
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=10)
+
+    def submit(self, command: cmd.Command) -> cmd.Command:
+        """Queue a command for the simulation thread; its `reply` future gives the result."""
+        if not self.alive:
+            command.reply.set_exception(SessionError("the simulation is not running"))
+        else:
+            self._queue.put(command)
+        return command
+
+    def call(self, command: cmd.Command, timeout: float = 30.0) -> Any:
+        """Submit and wait for the result (for scripts and tests; routes await the future)."""
+        return self.submit(command).reply.result(timeout)
+
+    # -- the thread ------------------------------------------------------------------------------
+
+    def _run(self) -> None:
+        try:
+            self._load(self.cfg.world)
+            self.recorder = Recorder(self.engine)
+        except BaseException as e:  # reported to start()
+            self._init_error = e
+            self._ready.set()
+            return
+        self.alive = True
+        self._ready.set()
+        try:
+            self._loop()
+        finally:
+            self.alive = False
+            self._drain_refusing()
+            if self.recorder.recording:
+                self.recorder.stop("interrupted")
+            self.sim.close()
+
+    def _loop(self) -> None:
+        tick = self.cfg.tick_s
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            self._drain()
+            if self.running:
+                try:
+                    self._tick(tick)
+                except Exception:  # a failing step must not end the loop
+                    log.exception("simulation step failed; pausing")
+                    self.running = False
+                    self._error = "a simulation step failed; see the server log"
+            self._publish()
+            next_t += tick
+            delay = next_t - time.monotonic()
+            if delay > 0:
+                self._stop.wait(delay)
+            elif delay < -0.5:
+                self.tick_overruns += 1
+                next_t = time.monotonic()
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                command = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                result = self._handle(command)
+            except (SessionError, WorldFileError, ValueError) as e:
+                command.reply.set_exception(e)
+            except Exception as e:  # noqa: BLE001 (nothing a client sends may stop the loop)
+                log.exception("command %r failed", command)
+                command.reply.set_exception(SessionError(f"internal error: {e}"))
+            else:
+                self._publish()  # so that a caller reading `state` after the reply sees it
+                command.reply.set_result(result)
+
+    def _drain_refusing(self) -> None:
+        while True:
+            try:
+                self._queue.get_nowait().reply.set_exception(SessionError("the server stopped"))
+            except queue.Empty:
+                return
+
+    # -- world and driver ----------------------------------------------------------------------
+
+    def _load(self, world_name: str) -> None:
+        world = load_world(world_name)
+        old = getattr(self, "sim", None)
+        if old is not None:
+            old.close()
+        self.world = world
+        self.sim = Simulation(world, self.cfg.sim)
+        self.world_version += 1
+        self.start_index = 0
+        self.running = False
+        self.driver_name = "keyboard"
+        self.controller: Controller = self.keyboard
+        self._error: str | None = None
+        self._place(0)
+
+    def _place(self, start: int) -> None:
+        self.start_index = start
+        self.obs: Observation = self.sim.reset(start)
+        self.controller.reset()
+        self.in_step = False
+        self.elapsed = 0.0
+        self.steps = 0
+        self.counts = FailureCounts()
+        self.trail: deque[tuple[float, float, float]] = deque(maxlen=self.cfg.trail_max)
+        self._last_trail_t = -math.inf
+        self._rt_window: deque[tuple[float, float]] = deque()
+        self._frame_due = 0.0
+        self._show(self.obs.rgb, self.obs.depth, self.obs.features.guide_cells)
+
+    def _make_controller(self, name: str) -> Controller:
+        assert self.world is not None
+        if name == "keyboard":
+            return self.keyboard
+        if name == "expert":
+            return ExpertController(self.world)
+        if name == "random":
+            return RandomWalkController(seed=int(time.time()))
+        raise SessionError(f"unknown driver {name!r}: choose one of {', '.join(DRIVERS)}")
+
+    # -- commands --------------------------------------------------------------------------------
+
+    def _handle(self, c: cmd.Command) -> Any:
+        match c:
+            case cmd.Key():
+                return self._key(c)
+            case cmd.Action(kind="start"):
+                self.running = True
+            case cmd.Action(kind="pause"):
+                self.running = False
+            case cmd.Action(kind="reset"):
+                self._place(self.start_index)
+            case cmd.Action(kind="next_start"):
+                assert self.world is not None
+                self._place((self.start_index + 1) % len(self.world.spec.starts))
+            case cmd.SetDriver():
+                self.controller = self._make_controller(c.driver)
+                self.driver_name = c.driver
+                self.controller.reset()
+                self.running = True
+            case cmd.StartRecording():
+                return self._start_recording(c)
+            case cmd.StopRecording():
+                return self._stop_recording()
+            case cmd.DiscardRecording():
+                return self._discard()
+            case cmd.SwitchWorld():
+                if self.recorder.recording:
+                    self.recorder.stop()
+                self._load(c.world)
+                return self.world.spec.name
+            case cmd.DeadMan():
+                if self.driver_name == "keyboard":
+                    self.keyboard.release_all()
+                    self.running = False
+            case _:
+                raise SessionError(f"unknown command {c!r}")
+        return None
+
+    def _key(self, c: cmd.Key) -> None:
+        if not c.down:
+            self.keyboard.release(c.key)
+            return
+        self.keyboard.press(c.key)
+        if self.driver_name != "keyboard":
+            self.controller = self.keyboard
+            self.driver_name = "keyboard"
+        new = self.keyboard.command()
+        if self.running and self.in_step and new != self.sim.step_command:
+            self.sim.relabel(new)
+
+    def _start_recording(self, c: cmd.StartRecording) -> int:
+        if self.recorder.recording:
+            raise SessionError(f"already recording episode {self.recorder.episode_id}")
+        assert self.world is not None
+        return self.recorder.start(
+            world=self.world.spec.name,
+            driver=self.driver_name,
+            control_period_s=self.sim.control_period_s,
+            operator=c.operator,
+            notes=c.notes,
+            tags=c.tags,
+        )
+
+    def _stop_recording(self) -> dict[str, int]:
+        if not self.recorder.recording:
+            raise SessionError("not recording")
+        ep_id = self.recorder.episode_id
+        return {"episode_id": ep_id, "frames": self.recorder.stop()}
+
+    def _discard(self) -> int:
+        if not self.recorder.recording:
+            raise SessionError("not recording: there is no current episode to discard")
+        ep_id = self.recorder.episode_id
+        self.recorder.stop()
+        with Session(self.engine) as s:
+            s.exec(delete(Frame).where(Frame.episode_id == ep_id))
+            s.exec(delete(Episode).where(Episode.id == ep_id))
+            s.commit()
+        return ep_id
+
+    # -- stepping --------------------------------------------------------------------------------
+
+    def _tick(self, dt: float) -> None:
+        if not self.in_step:
+            self.sim.begin_step(self.controller.act(self.obs))
+            self.in_step, self.elapsed = True, 0.0
+        self.sim.advance(dt)
+        self.elapsed += dt
+        if self.elapsed >= self.sim.control_period_s - 1e-9:
+            self._boundary()
+        self._frame_due -= dt
+        if self._frame_due <= 0:
+            rgb, depth, features = self.sim.render_view()
+            self._show(rgb, depth, features.guide_cells)
+        now = time.monotonic()
+        self._rt_window.append((now, self.sim.data.time))
+        while self._rt_window and now - self._rt_window[0][0] > 3.0:
+            self._rt_window.popleft()
+
+    def _boundary(self) -> None:
+        done, command = self.obs, self.sim.step_command
+        self._finish(done, command)
+        self.obs = self.sim.end_step()
+        if self.obs.failures.needs_reset:
+            self._finish(self.obs, self.controller.act(self.obs))
+            self.obs = self.sim.recover()
+        self.in_step = False
+        self._show(self.obs.rgb, self.obs.depth, self.obs.features.guide_cells)
+
+    def _finish(self, obs: Observation, command: float) -> None:
+        """A control step is over: count its failures and record it."""
+        self.steps += 1
+        self.counts.add(obs.failures)
+        if self.recorder.recording:
+            self.recorder.add(obs, command)
+
+    # -- publishing ------------------------------------------------------------------------------
+
+    def _show(self, rgb: np.ndarray, depth: np.ndarray, cells: np.ndarray) -> None:
+        self._frame_due = 1.0 / self.cfg.frame_hz
+        version = (self.frame.version + 1) if self.frame else 1
+        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+        self.frame = CameraFrame(
+            version=version,
+            rgb_jpeg=_jpeg(bgr),
+            depth_jpeg=_jpeg(depth_colormap(depth, self.cfg.sim.perception.depth_max_m)),
+            guide_cells=cells.tolist(),
+        )
+
+    def _publish(self) -> None:
+        d, m = self.sim.data, self.sim.model
+        bodies = {}
+        for name in _ROBOT_BODIES:
+            bid = m.body(name).id
+            bodies[name] = (
+                tuple(float(v) for v in d.xpos[bid]),
+                tuple(float(v) for v in d.xquat[bid]),
+            )
+        pos = bodies["robot"][0]
+        if d.time - self._last_trail_t >= self.cfg.trail_every_s:
+            self.trail.append(pos)
+            self._last_trail_t = d.time
+        version = (self.poses.version + 1) if self.poses else 1
+        self.poses = RobotPoses(
+            version=version,
+            world_version=self.world_version,
+            bodies=bodies,
+            trail=tuple(self.trail),
+        )
+        self.state = self._state_dict()
+
+    def _state_dict(self) -> dict[str, Any]:
+        d, obs = self.sim.data, self.obs
+        x, y, yaw, speed, yaw_rate = self.sim.kinematics()
+        rt = None
+        if len(self._rt_window) > 1:
+            (w0, s0), (w1, s1) = self._rt_window[0], self._rt_window[-1]
+            rt = round((s1 - s0) / (w1 - w0), 3) if w1 > w0 else None
+        assert self.world is not None
+        return {
+            "world": self.world.spec.name,
+            "world_version": self.world_version,
+            "t": round(float(d.time), 3),
+            "pose": {"x": x, "y": y, "yaw": yaw},
+            "roll_deg": obs.pose.roll_deg,
+            "pitch_deg": obs.pose.pitch_deg,
+            "yaw_rate_dps": yaw_rate,
+            "speed_mps": speed,
+            "command": self.sim.step_command if (self.running and self.in_step) else 0.0,
+            "driving": self.running,
+            "driver": self.driver_name,
+            "keys": self.keyboard.held,
+            "recording": self.recorder.episode_id,
+            "episode_frames": self.recorder.frames if self.recorder.recording else 0,
+            "steps": self.steps,
+            "control_period_s": self.sim.control_period_s,
+            "start_index": self.start_index,
+            "wall_distance_m": obs.wall_distance_m,
+            "failures": self.counts.as_dict(),
+            "flags": obs.failures.as_dict(),
+            "real_time_factor": rt,
+            "error": self._error,
+        }

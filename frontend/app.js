@@ -1,0 +1,222 @@
+// The teleop page: live state and camera images over /ws, keys captured here and sent back.
+// viser draws the 3D view in the iframe (same origin, proxied by the app), so keys typed while
+// the 3D view has focus are captured as well.
+
+const $ = (id) => document.getElementById(id);
+const STEER = { ArrowLeft: "left", a: "left", A: "left", ArrowRight: "right", d: "right", D: "right" };
+const ACTIONS = { ArrowUp: "start", w: "start", W: "start", " ": "pause", r: "reset", R: "reset",
+  n: "next_start", N: "next_start", Enter: "record", Backspace: "discard" };
+
+let ws = null;
+let state = null;
+let mySeat = false;
+const held = new Set();
+let lastRecording = undefined;
+
+function send(msg) {
+  if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg));
+}
+
+function say(text) { $("message").textContent = text; }
+
+function connect() {
+  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
+  ws.onopen = () => { $("conn").textContent = ""; $("conn").className = "conn"; };
+  ws.onclose = () => {
+    $("conn").textContent = "disconnected, retrying…"; $("conn").className = "conn down";
+    setTimeout(connect, 1000);
+  };
+  ws.onmessage = (ev) => {
+    const msg = JSON.parse(ev.data);
+    if (msg.type === "state") onState(msg);
+    else if (msg.type === "frame") onFrame(msg);
+    else if (msg.type === "error") say(msg.error);
+    else if (msg.type === "ok") onOk(msg);
+  };
+}
+
+// -- keys --------------------------------------------------------------------------------------
+
+function typing(target) {
+  const tag = target && target.tagName;
+  return tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || (target && target.isContentEditable);
+}
+
+function recordingFields() {
+  return {
+    operator: $("operator").value.trim() || null,
+    notes: $("notes").value,
+    tags: $("tags").value.split(",").map((t) => t.trim()).filter(Boolean),
+  };
+}
+
+function action(name) {
+  if (name === "discard") {
+    if (!state || state.recording === null) { say("not recording: nothing to discard"); return; }
+    if (!confirm(`Discard episode ${state.recording} and all its frames?`)) return;
+    send({ type: "action", action: "discard", confirm: true });
+  } else if (name === "record") {
+    send({ type: "action", action: "record", ...recordingFields() });
+  } else {
+    send({ type: "action", action: name });
+  }
+  flash(name);
+}
+
+function flash(name) {
+  const k = document.querySelector(`kbd[data-key="${name}"]`);
+  if (!k) return;
+  k.classList.add("lit");
+  setTimeout(() => k.classList.remove("lit"), 200);
+}
+
+function onKeyDown(e) {
+  if (typing(e.target)) return;
+  const steer = STEER[e.key];
+  const act = ACTIONS[e.key];
+  if (!steer && !act) return;
+  e.preventDefault();
+  if (e.repeat) return;
+  if (steer) {
+    if (!held.has(steer)) { held.add(steer); send({ type: "key", key: steer, down: true }); }
+    paintKeys();
+  } else {
+    action(act);
+  }
+}
+
+function onKeyUp(e) {
+  const steer = STEER[e.key];
+  if (!steer) return;
+  if (held.delete(steer)) send({ type: "key", key: steer, down: false });
+  paintKeys();
+}
+
+function releaseAll() {
+  for (const k of held) send({ type: "key", key: k, down: false });
+  held.clear();
+  paintKeys();
+}
+
+function listen(target) {
+  target.addEventListener("keydown", onKeyDown);
+  target.addEventListener("keyup", onKeyUp);
+}
+
+function paintKeys() {
+  const server = new Set(state ? state.keys : []);
+  for (const k of ["left", "right"]) {
+    document.querySelector(`kbd[data-key="${k}"]`).classList.toggle("lit", held.has(k) || server.has(k));
+  }
+}
+
+// -- state and images ----------------------------------------------------------------------------
+
+function fmt(v, digits = 1) { return v === null || v === undefined ? "–" : Number(v).toFixed(digits); }
+
+function onState(s) {
+  state = s;
+  mySeat = s.seat;
+  $("hud-command").textContent = `${s.command > 0 ? "+" : ""}${fmt(s.command, 0)}°`;
+  $("hud-driver").textContent = s.driver;
+  $("hud-speed").textContent = `${fmt(s.speed_mps, 2)} m/s`;
+  $("hud-driving").textContent = s.driving ? "driving" : "paused";
+  $("hud-yaw").textContent = `${fmt(s.pose.yaw, 1)}°`;
+  $("hud-wall").textContent = `${fmt(s.wall_distance_m, 2)} m`;
+  $("hud-recording").textContent = s.recording === null ? "off" : `● episode ${s.recording}`;
+  $("hud-episode").textContent = s.recording === null ? `${s.steps} steps` : `${s.episode_frames} frames`;
+  $("hud-period").textContent = `${fmt(s.control_period_s, 2)} s`;
+  $("hud-rt").textContent = s.real_time_factor === null ? "–" : `${fmt(s.real_time_factor, 2)}×`;
+  for (const td of document.querySelectorAll("#failures td")) {
+    td.textContent = s.failures[td.dataset.k];
+    td.classList.toggle("hot", s.flags && s.flags[td.dataset.k]);
+  }
+  const seat = $("seat");
+  seat.textContent = s.seat ? "you drive" : (s.seat_holder ? `watching (tab ${s.seat_holder} drives)` : "watching (seat free)");
+  seat.className = s.seat ? "seat driver" : "seat";
+  $("take-seat").hidden = s.seat;
+  for (const b of document.querySelectorAll("#drivers button")) b.classList.toggle("active", b.dataset.driver === s.driver);
+  const rec = $("rec-button");
+  rec.textContent = s.recording === null ? "Start recording (Enter)" : `Stop recording episode ${s.recording} (Enter)`;
+  rec.classList.toggle("recording", s.recording !== null);
+  if ($("world").value !== s.world && document.activeElement !== $("world")) $("world").value = s.world;
+  if (s.recording !== lastRecording) { lastRecording = s.recording; loadEpisodes(); }
+  paintKeys();
+}
+
+function drawGrid(ctx, cells) {
+  const w = ctx.canvas.width, h = ctx.canvas.height, rows = cells.length, cols = cells[0].length;
+  ctx.strokeStyle = "rgba(255,255,255,0.45)";
+  ctx.lineWidth = 1;
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) {
+      if (cells[r][c]) { ctx.fillStyle = "rgba(255,215,0,0.35)"; ctx.fillRect(c * w / cols, r * h / rows, w / cols, h / rows); }
+      ctx.strokeRect(c * w / cols + 0.5, r * h / rows + 0.5, w / cols, h / rows);
+    }
+  }
+}
+
+function paint(canvasId, b64, cells) {
+  const img = new Image();
+  img.onload = () => {
+    const ctx = $(canvasId).getContext("2d");
+    ctx.drawImage(img, 0, 0);
+    drawGrid(ctx, cells);
+  };
+  img.src = `data:image/jpeg;base64,${b64}`;
+}
+
+function onFrame(f) {
+  paint("cam-rgb", f.rgb, f.cells);
+  paint("cam-depth", f.depth, f.cells.map((row) => row.map(() => false)));
+}
+
+function onOk(msg) {
+  if (msg.action === "record") say(typeof msg.result === "number" ? `recording episode ${msg.result}` : `saved episode ${msg.result.episode_id}: ${msg.result.frames} frames`);
+  else if (msg.action === "discard") say(`discarded episode ${msg.result}`);
+  else say("");
+  if (msg.action === "record" || msg.action === "discard") loadEpisodes();
+}
+
+// -- REST pieces -------------------------------------------------------------------------------
+
+async function loadEpisodes() {
+  const res = await fetch("/api/episodes?limit=50");
+  if (!res.ok) return;
+  const rows = await res.json();
+  $("episodes").innerHTML = "";
+  for (const e of rows) {
+    const tr = document.createElement("tr");
+    for (const v of [e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]) {
+      const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
+    }
+    $("episodes").appendChild(tr);
+  }
+}
+
+async function loadWorlds() {
+  const res = await fetch("/api/worlds");
+  const names = await res.json();
+  for (const n of names) { const o = document.createElement("option"); o.value = o.textContent = n; $("world").appendChild(o); }
+}
+
+async function post(path, body) {
+  const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  if (!res.ok) say((await res.json()).detail || res.statusText);
+}
+
+$("world").addEventListener("change", (e) => { say(`loading world ${e.target.value}…`); post("/api/world", { world: e.target.value }).then(() => e.target.blur()); });
+for (const b of document.querySelectorAll("#drivers button")) b.addEventListener("click", () => { post("/api/drive", { driver: b.dataset.driver }); b.blur(); });
+$("take-seat").addEventListener("click", () => send({ type: "seat", take: true }));
+$("rec-form").addEventListener("submit", (e) => { e.preventDefault(); action("record"); document.activeElement.blur(); });
+
+listen(window);
+window.addEventListener("blur", () => { if (!document.hasFocus()) releaseAll(); });
+$("viser").addEventListener("load", () => {
+  try { listen($("viser").contentWindow); } catch (err) { console.warn("3D view keys unavailable", err); }
+});
+setInterval(() => send({ type: "ping", t: performance.now() }), 250);
+
+connect();
+loadWorlds();
+loadEpisodes();

@@ -1,0 +1,30 @@
+"""An app on a tiny world and a temporary SQLite file, with its lifespan running."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from rdlnav.api import AppCfg, create_app
+from tests.conftest import write_world
+
+
+@pytest.fixture
+def client(tmp_path: Path) -> Iterator[TestClient]:
+    world = write_world(tmp_path)
+    app = create_app(AppCfg(world=str(world), db=tmp_path / "app.db"))
+    with TestClient(app) as c:
+        yield c
+
+
+def wait_for(check: Callable[[], bool], timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if check():
+            return
+        time.sleep(0.05)
+    raise AssertionError("condition not met in time")

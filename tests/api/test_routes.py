@@ -1,0 +1,73 @@
+"""The HTTP API through the real lifespan: simulation thread, viser, SQLite."""
+
+from __future__ import annotations
+
+import sqlite3
+import time
+
+from fastapi.testclient import TestClient
+
+from rdlnav.sim import FAILURE_KEYS
+from tests.api.conftest import wait_for
+
+
+def test_health_and_state(client: TestClient) -> None:
+    assert client.get("/api/health").json() == {"status": "ok", "simulation": True, "world": "tiny"}
+    s = client.get("/api/state").json()
+    assert set(s["pose"]) == {"x", "y", "yaw"} and set(s["failures"]) == set(FAILURE_KEYS)
+    assert s["driving"] is False and s["recording"] is None and s["command"] == 0
+
+
+def test_expert_drive_records_frames_in_sqlite(client: TestClient, tmp_path) -> None:  # noqa: ANN001
+    start = client.get("/api/state").json()
+    r = client.post("/api/drive", json={"driver": "expert"})
+    assert r.status_code == 200 and r.json()["driving"] and r.json()["driver"] == "expert"
+    ep = client.post("/api/recording/start", json={"operator": "ada", "tags": ["demo"]}).json()
+    time.sleep(2.2)
+    stopped = client.post("/api/recording/stop").json()
+    assert stopped["episode_id"] == ep["episode_id"] and 3 <= stopped["frames"] <= 8
+    now = client.get("/api/state").json()
+    assert now["t"] - start["t"] > 1.5, "the simulation runs in real time"
+    assert now["real_time_factor"] > 0.8
+    listed = client.get("/api/episodes").json()
+    assert listed[0]["id"] == ep["episode_id"] and listed[0]["frames"] == stopped["frames"]
+    assert listed[0]["status"] == "complete" and listed[0]["operator"] == "ada"
+    with sqlite3.connect(tmp_path / "app.db") as db:
+        n = db.execute("select count(*) from frame where episode_id=?", (ep["episode_id"],))
+        assert n.fetchone()[0] == stopped["frames"]
+
+
+def test_recording_start_without_body(client: TestClient) -> None:
+    assert client.post("/api/recording/start").status_code == 200
+    assert client.get("/api/state").json()["recording"] is not None
+    assert client.post("/api/recording/start").status_code == 409
+
+
+def test_bad_bodies_get_422_naming_the_field(client: TestClient) -> None:
+    r = client.post("/api/drive", json={"driver": "autopilot"})
+    assert r.status_code == 422 and "driver" in r.text and "autopilot" in r.text
+    r = client.post("/api/drive", json={})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "driver"]
+    r = client.post("/api/recording/start", json={"tags": "not-a-list"})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "tags"]
+    r = client.post("/api/control", json={"action": "fly"})
+    assert r.status_code == 422 and "action" in r.text
+    assert client.post("/api/recording/stop").status_code == 409
+    assert client.post("/api/world", json={"world": "../../etc/passwd"}).status_code == 404
+    # and the loop is unharmed
+    t0 = client.get("/api/state").json()["t"]
+    client.post("/api/control", json={"action": "start"})
+    wait_for(lambda: client.get("/api/state").json()["t"] > t0 + 0.3)
+
+
+def test_openapi_lists_the_stable_api(client: TestClient) -> None:
+    paths = client.get("/openapi.json").json()["paths"]
+    for p in (
+        "/api/health",
+        "/api/state",
+        "/api/drive",
+        "/api/recording/start",
+        "/api/recording/stop",
+        "/api/episodes",
+    ):
+        assert p in paths

@@ -1,0 +1,66 @@
+"""The teleop WebSocket: bad frames get errors, the seat, the dead-man stop, keyboard turns."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from fastapi.testclient import TestClient
+
+
+def _next(ws, kind: str) -> dict:  # noqa: ANN001
+    while True:
+        msg = ws.receive_json()
+        if msg["type"] == kind:
+            return msg
+
+
+def test_malformed_messages_get_errors_and_the_connection_stays(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as ws:
+        assert _next(ws, "hello")["seat"] is True
+        for bad, words in [
+            ("{nope", "invalid message"),
+            (json.dumps({"type": "warp"}), "invalid message"),
+            (json.dumps({"type": "key", "key": "left"}), "down"),
+            (json.dumps({"type": "key", "key": "left", "down": True, "x": 1}), "Extra inputs"),
+            ("x" * 20_000, "too large"),
+        ]:
+            ws.send_text(bad)
+            assert words in _next(ws, "error")["error"]
+        ws.send_bytes(b"\x00\x01")
+        assert "JSON text" in _next(ws, "error")["error"]
+        ws.send_json({"type": "ping", "t": 5})
+        assert _next(ws, "pong")["t"] == 5
+    assert client.get("/api/health").json()["simulation"] is True
+
+
+def test_one_seat_watchers_cannot_drive_and_seat_hands_over(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as a, client.websocket_connect("/ws") as b:
+        assert _next(a, "hello")["seat"] is True and _next(b, "hello")["seat"] is False
+        b.send_json({"type": "key", "key": "left", "down": True})
+        assert "watching" in _next(b, "error")["error"]
+        b.send_json({"type": "seat", "take": True})
+        assert _next(b, "ok")["result"] is True
+        assert _next(b, "state")["seat"] is True
+        a.send_json({"type": "action", "action": "start"})
+        assert "watching" in _next(a, "error")["error"]
+
+
+def test_holding_left_turns_left_and_silence_stops_the_robot(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as ws:
+        _next(ws, "hello")
+        ws.send_json({"type": "action", "action": "start"})
+        _next(ws, "ok")
+        yaw0 = client.get("/api/state").json()["pose"]["yaw"]
+        ws.send_json({"type": "key", "key": "left", "down": True})
+        for _ in range(6):  # 0.75 s of heartbeats while the key is held
+            time.sleep(0.125)
+            ws.send_json({"type": "ping"})
+        s = client.get("/api/state").json()
+        turned = (s["pose"]["yaw"] - yaw0 + 180) % 360 - 180
+        assert turned > 25 and s["keys"] == ["left"] and s["command"] == 30
+        ws.send_json({"type": "key", "key": "left", "down": False})
+        assert client.get("/api/state").json()["driving"] is True
+        time.sleep(1.6)  # no heartbeat for more than a second: the dead-man stops the robot
+        s = client.get("/api/state").json()
+        assert s["driving"] is False and s["keys"] == []
