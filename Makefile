@@ -16,13 +16,17 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# Mesa's EGL for headless rendering; installed only where missing (needs root).
+# Mesa's EGL for headless rendering, and Chromium for the browser tests; installed only where
+# missing (needs root; Playwright drives Debian's chromium, it downloads no browser).
 system-deps:
-	@if ! ldconfig -p | grep -q 'libEGL.so.1'; then \
-	  apt-get update -qq && apt-get install -y -qq libegl1 libgl1-mesa-dri libgles2; fi
+	@missing=""; \
+	ldconfig -p | grep -q 'libEGL.so.1' || missing="$$missing libegl1 libgl1-mesa-dri libgles2"; \
+	test -x /usr/bin/chromium || missing="$$missing chromium"; \
+	if [ -n "$$missing" ]; then apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; fi
 
 run: $(STAMP)
-	$(BIN)/rdlnav run --world test --driver expert --steps 1800 --seed 0
+	$(BIN)/rdlnav serve --host 127.0.0.1 --port 8000
 
 test: $(STAMP)
 	$(BIN)/ruff check backend tests

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -42,3 +48,49 @@ def tiny_world(tiny_world_path: Path):  # noqa: ANN201
     from rdlnav.world import load_world
 
     return load_world(tiny_world_path)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def get_json(url: str, method: str = "GET", body: dict | None = None) -> dict:
+    data = json.dumps(body).encode() if body is not None else None
+    req = urllib.request.Request(
+        url, data=data, method=method, headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(req, timeout=10) as r:
+        return json.loads(r.read())
+
+
+def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]:
+    """`rdlnav serve` in a child process on a free loopback port, once it is healthy."""
+    port = free_port()
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rdlnav.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--db",
+            str(db),
+            "--world",
+            str(world),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    base = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        try:
+            if get_json(f"{base}/api/health")["simulation"]:
+                return proc, base
+        except OSError:
+            time.sleep(0.3)
+    proc.kill()
+    raise AssertionError("rdlnav serve did not become healthy")

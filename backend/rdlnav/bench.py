@@ -13,6 +13,8 @@ __all__ = ["run_benchmarks"]
 
 REAL_TIME_GOAL = 15.0
 CEILING_GOAL = 0.8
+KEY_LATENCY_GOAL_MS = 100
+POSE_HZ_GOAL = 30
 
 
 def _sim_figures(world_name: str, steps: int) -> dict:
@@ -91,12 +93,94 @@ def _recorder_figures(world_name: str, frames: int) -> dict:
     return {"recorder_frames_per_s": ours, "raw_insert_rows_per_s": raw}
 
 
-def run_benchmarks(*, world: str, steps: int, as_json: bool) -> int:
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+async def _key_latencies(url: str, trials: int) -> list[float]:
+    """Key-down sent -> first state message showing the robot turning, in milliseconds."""
+    import websockets
+
+    async with websockets.connect(url) as ws:
+
+        async def until(pred) -> dict:  # noqa: ANN001
+            while True:
+                msg = json.loads(await ws.recv())
+                if msg.get("type") == "state" and pred(msg):
+                    return msg
+
+        await ws.send(json.dumps({"type": "action", "action": "start"}))
+        await until(lambda m: m["driving"])
+        out = []
+        for i in range(trials):
+            key, sign = ("left", 1) if i % 2 == 0 else ("right", -1)
+            await until(lambda m: abs(m["yaw_rate_dps"]) < 5)  # straight again
+            await ws.send(json.dumps({"type": "ping"}))
+            t0 = time.perf_counter()
+            await ws.send(json.dumps({"type": "key", "key": key, "down": True}))
+            await until(lambda m, s=sign: s * m["yaw_rate_dps"] > 15)
+            out.append((time.perf_counter() - t0) * 1000)
+            await ws.send(json.dumps({"type": "key", "key": key, "down": False}))
+        return out
+
+
+def _teleop_figures(world_name: str, trials: int) -> dict:
+    import asyncio
+    import subprocess
+    import sys
+    import urllib.request
+
+    port = _free_port()
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "rdlnav.cli",
+                "serve",
+                "--port",
+                str(port),
+                "--world",
+                world_name,
+                "--db",
+                str(Path(tmp) / "b.db"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            base = f"http://127.0.0.1:{port}"
+            for _ in range(300):
+                try:
+                    urllib.request.urlopen(f"{base}/api/health", timeout=1)
+                    break
+                except OSError:
+                    time.sleep(0.2)
+            lat = sorted(asyncio.run(_key_latencies(f"ws://127.0.0.1:{port}/ws", trials)))
+            with urllib.request.urlopen(f"{base}/api/metrics") as r:
+                metrics = json.loads(r.read())
+        finally:
+            proc.terminate()
+            proc.wait(timeout=20)
+    return {
+        "key_to_motion_ms_p50": lat[len(lat) // 2],
+        "key_to_motion_ms_p95": lat[min(len(lat) - 1, int(0.95 * len(lat)))],
+        "viewer_pose_updates_per_s": metrics["viewer_updates_per_s"],
+        "live_real_time_factor": metrics["real_time_factor"],
+    }
+
+
+def run_benchmarks(*, world: str, steps: int, as_json: bool, trials: int = 20) -> int:
     """Run the benchmarks and print them; returns the process exit code."""
     sim = _sim_figures(world, steps)
     rec = _recorder_figures(world, min(steps, 200))
+    tele = _teleop_figures(world, trials)
     if as_json:
-        print(json.dumps(sim | rec))
+        print(json.dumps(sim | rec | tele))
         return 0
     print(f"world {world}, {steps} control steps, cameras rendered every step")
     print(

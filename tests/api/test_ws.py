@@ -64,3 +64,23 @@ def test_holding_left_turns_left_and_silence_stops_the_robot(client: TestClient)
         time.sleep(1.6)  # no heartbeat for more than a second: the dead-man stops the robot
         s = client.get("/api/state").json()
         assert s["driving"] is False and s["keys"] == []
+
+
+def test_discard_needs_confirmation_and_deletes_the_episode(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as ws:
+        _next(ws, "hello")
+        ws.send_json({"type": "action", "action": "record", "operator": "x"})
+        episode = _next(ws, "ok")["result"]
+        ws.send_json({"type": "action", "action": "discard"})
+        assert "confirm" in _next(ws, "error")["error"]
+        ws.send_json({"type": "action", "action": "discard", "confirm": True})
+        assert _next(ws, "ok")["result"] == episode
+    assert episode not in [e["id"] for e in client.get("/api/episodes").json()]
+    assert client.get("/api/state").json()["recording"] is None
+
+
+def test_world_switcher_loads_another_world(client: TestClient) -> None:
+    assert "test" in client.get("/api/worlds").json()
+    r = client.post("/api/world", json={"world": "test"})
+    assert r.status_code == 200 and r.json()["world"] == "test"
+    assert client.get("/api/health").json()["world"] == "test"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
@@ -55,7 +57,8 @@ def create_app(cfg: AppCfg) -> FastAPI:
                 "episodes left recording by a dead process marked interrupted: %s", interrupted
             )
         viser_port = cfg.viser_port or _free_port()
-        server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
+        with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL
+            server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
         live = LiveSession(cfg.live or LiveCfg(world=cfg.world), engine=engine)
         live.start()
         streamer = ViewerStreamer(server, live)
@@ -70,7 +73,8 @@ def create_app(cfg: AppCfg) -> FastAPI:
             await hub.stop()
             streamer.stop()
             live.stop()
-            server.stop()
+            with contextlib.redirect_stdout(io.StringIO()):
+                server.stop()
             engine.dispose()
 
     app = FastAPI(

@@ -331,10 +331,13 @@ class LiveSession:
 
     # -- stepping --------------------------------------------------------------------------------
 
+    def _begin(self) -> None:
+        self.sim.begin_step(self.controller.act(self.obs))
+        self.in_step, self.elapsed = True, 0.0
+
     def _tick(self, dt: float) -> None:
         if not self.in_step:
-            self.sim.begin_step(self.controller.act(self.obs))
-            self.in_step, self.elapsed = True, 0.0
+            self._begin()
         self.sim.advance(dt)
         self.elapsed += dt
         if self.elapsed >= self.sim.control_period_s - 1e-9:
@@ -355,7 +358,7 @@ class LiveSession:
         if self.obs.failures.needs_reset:
             self._finish(self.obs, self.controller.act(self.obs))
             self.obs = self.sim.recover()
-        self.in_step = False
+        self._begin()  # the next step starts now, so a command is always in effect
         self._show(self.obs.rgb, self.obs.depth, self.obs.features.guide_cells)
 
     def _finish(self, obs: Observation, command: float) -> None:

@@ -1,4 +1,4 @@
-"""Streams the live robot into viser: body poses at 30 Hz, the trail, and the follow camera."""
+"""Streams the live robot into viser: body poses at 40 Hz, the trail, and the follow camera."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ log = logging.getLogger(__name__)
 class ViewerCfg:
     """Update rates and the follow camera's placement behind the robot."""
 
-    pose_hz: float = 30.0
+    pose_hz: float = 40.0
     trail_hz: float = 2.0
     follow_back_m: float = 3.2
     follow_up_m: float = 1.8
@@ -66,7 +66,11 @@ class ViewerStreamer:
         period = 1.0 / self.cfg.pose_hz
         last_trail, window_start, window_count = 0.0, time.monotonic(), 0
         last_version = -1
-        while not self._stop.wait(period):
+        next_t = time.monotonic()
+        while True:
+            next_t = max(next_t + period, time.monotonic() - period)
+            if self._stop.wait(max(0.0, next_t - time.monotonic())):
+                return
             try:
                 poses = self.session.poses
                 if poses is None:

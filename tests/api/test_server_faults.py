@@ -1,0 +1,74 @@
+"""A real server process: killed while recording, and watched by several tabs."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import signal
+import sqlite3
+import time
+from pathlib import Path
+
+import websockets
+
+from tests.conftest import get_json, start_server, write_world
+
+
+def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path) -> None:
+    db, world = tmp_path / "k.db", write_world(tmp_path)
+    proc, base = start_server(db=db, world=world)
+    get_json(f"{base}/api/drive", "POST", {"driver": "expert"})
+    episode = get_json(f"{base}/api/recording/start", "POST", {"operator": "k"})["episode_id"]
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    proc, base = start_server(db=db, world=world)
+    try:
+        listed = {e["id"]: e for e in get_json(f"{base}/api/episodes")}
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert listed[episode]["status"] == "interrupted"
+    assert listed[episode]["frames"] >= 4  # committed at least twice a second
+    with sqlite3.connect(db) as c:
+        assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
+        idx = [
+            r[0]
+            for r in c.execute(
+                "select `index` from frame where episode_id=? order by 1", (episode,)
+            )
+        ]
+    assert idx == list(range(listed[episode]["frames"]))
+
+
+async def _watch(url: str, seconds: float) -> list[dict]:
+    async with websockets.connect(url) as ws:
+        states, end = [], time.monotonic() + seconds
+        while time.monotonic() < end:
+            msg = json.loads(await ws.recv())
+            if msg["type"] == "state":
+                states.append(msg)
+            await ws.send(json.dumps({"type": "ping"}))
+        return states
+
+
+def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path) -> None:
+    proc, base = start_server(db=tmp_path / "t.db", world=write_world(tmp_path))
+    try:
+        get_json(f"{base}/api/drive", "POST", {"driver": "expert"})
+        url = base.replace("http", "ws") + "/ws"
+
+        async def three() -> list[list[dict]]:
+            return await asyncio.gather(*(_watch(url, 4.0) for _ in range(3)))
+
+        tabs = asyncio.run(three())
+        metrics = get_json(f"{base}/api/metrics")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    for states in tabs:
+        assert len(states) > 60, "each tab gets the state stream at about 30 Hz"
+        assert max(s["tabs"] for s in states) == 3
+        sim_dt = states[-1]["t"] - states[0]["t"]
+        assert sim_dt > 3.0
+    assert 0.9 < metrics["real_time_factor"] < 1.1

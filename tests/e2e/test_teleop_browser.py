@@ -1,0 +1,89 @@
+"""End to end in a real headless Chromium: drive with the keyboard and record an episode."""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import Page, sync_playwright
+
+from tests.conftest import get_json, start_server, write_world
+
+CHROMIUM = "/usr/bin/chromium"
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+@pytest.fixture
+def server(tmp_path: Path) -> Iterator[tuple[str, Path]]:
+    db = tmp_path / "e2e.db"
+    proc, base = start_server(db=db, world=write_world(tmp_path))
+    yield base, db
+    proc.terminate()
+    proc.wait(timeout=20)
+
+
+def _yaw(base: str) -> float:
+    return get_json(f"{base}/api/state")["pose"]["yaw"]
+
+
+def _angle(a: float, b: float) -> float:
+    """Absolute difference of two headings in degrees, in [0, 180]."""
+    return abs((a - b + 180) % 360 - 180)
+
+
+def _hud_yaw(page: Page) -> float:
+    return float(page.inner_text("#hud-yaw").rstrip("°"))
+
+
+def test_hold_left_turns_and_enter_records(server: tuple[str, Path]) -> None:
+    base, db = server
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 850})
+        page.goto(base + "/")
+        page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
+        page.keyboard.press("ArrowUp")  # no click first: keys work once the page has loaded
+        page.wait_for_function("document.querySelector('#hud-driving').textContent === 'driving'")
+        yaw0, hud0 = _yaw(base), _hud_yaw(page)
+        page.keyboard.down("ArrowLeft")
+        page.wait_for_selector('kbd[data-key="left"].lit')
+        page.wait_for_timeout(1000)
+        turned = (_yaw(base) - yaw0) % 360
+        page.keyboard.up("ArrowLeft")
+        assert 40 < turned < 300, (
+            f"holding Left for a second turned the robot only {turned:.1f} deg"
+        )
+        page.wait_for_timeout(1000)  # the turn in progress ends; the robot goes straight
+        api_yaw, shown = _yaw(base), _hud_yaw(page)
+        assert _angle(shown, hud0) > 40, "the HUD shows the new heading"
+        assert _angle(shown, api_yaw) < 5, "the HUD and /api/state agree"
+
+        page.fill("#operator", "e2e")
+        page.focus("body")
+        page.evaluate("document.activeElement.blur()")
+        page.keyboard.press("Enter")
+        page.wait_for_function("document.querySelector('#hud-recording').textContent !== 'off'")
+        episode = get_json(f"{base}/api/state")["recording"]
+        page.wait_for_timeout(2500)
+        page.keyboard.press("Enter")
+        page.wait_for_function("document.querySelector('#hud-recording').textContent === 'off'")
+        page.wait_for_function(
+            f"[...document.querySelectorAll('#episodes tr td:first-child')]"
+            f".some(td => td.textContent === '{episode}')"
+        )
+        browser.close()
+    with sqlite3.connect(db) as c:
+        frames = c.execute("select count(*) from frame where episode_id=?", (episode,)).fetchone()
+        operator, status = c.execute(
+            "select operator, status from episode where id=?", (episode,)
+        ).fetchone()
+    assert 4 <= frames[0] <= 9 and operator == "e2e" and status == "complete"
