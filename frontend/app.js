@@ -127,6 +127,8 @@ function onState(s) {
   $("hud-episode").textContent = s.recording === null ? `${s.steps} steps` : `${s.episode_frames} frames`;
   $("hud-period").textContent = `${fmt(s.control_period_s, 2)} s`;
   $("hud-rt").textContent = s.real_time_factor === null ? "–" : `${fmt(s.real_time_factor, 2)}×`;
+  $("hud-takeover").textContent = s.driver.startsWith("model:") ? (s.takeover ? "you (hold a key)" : "model drives") : "–";
+  $("hud-intervention").textContent = s.intervention === null ? "–" : `episode ${s.intervention}`;
   for (const td of document.querySelectorAll("#failures td")) {
     td.textContent = s.failures[td.dataset.k];
     td.classList.toggle("hot", s.flags && s.flags[td.dataset.k]);
@@ -135,7 +137,8 @@ function onState(s) {
   seat.textContent = s.seat ? "you drive" : (s.seat_holder ? `watching (tab ${s.seat_holder} drives)` : "watching (seat free)");
   seat.className = s.seat ? "seat driver" : "seat";
   $("take-seat").hidden = s.seat;
-  for (const b of document.querySelectorAll("#drivers button")) b.classList.toggle("active", b.dataset.driver === s.driver);
+  for (const b of document.querySelectorAll("#drivers button[data-driver]")) b.classList.toggle("active", b.dataset.driver === s.driver);
+  $("drive-model").classList.toggle("active", s.driver.startsWith("model:"));
   const rec = $("rec-button");
   rec.textContent = s.recording === null ? "Start recording (Enter)" : `Stop recording episode ${s.recording} (Enter)`;
   rec.classList.toggle("recording", s.recording !== null);
@@ -194,6 +197,15 @@ async function loadEpisodes() {
   }
 }
 
+async function loadModels() {
+  const res = await fetch("/api/models");
+  if (!res.ok) return;
+  for (const m of await res.json()) {
+    if (m.kind === "autoencoder") continue;
+    const o = document.createElement("option"); o.value = m.id; o.textContent = `${m.kind} ${m.id}`; $("model-select").appendChild(o);
+  }
+}
+
 async function loadWorlds() {
   const res = await fetch("/api/worlds");
   const names = await res.json();
@@ -206,7 +218,14 @@ async function post(path, body) {
 }
 
 $("world").addEventListener("change", (e) => { say(`loading world ${e.target.value}…`); post("/api/world", { world: e.target.value }).then(() => e.target.blur()); });
-for (const b of document.querySelectorAll("#drivers button")) b.addEventListener("click", () => { post("/api/drive", { driver: b.dataset.driver }); b.blur(); });
+for (const b of document.querySelectorAll("#drivers button[data-driver]")) b.addEventListener("click", () => { post("/api/drive", { driver: b.dataset.driver }); b.blur(); });
+$("drive-model").addEventListener("click", () => {
+  const id = $("model-select").value;
+  if (!id) { say("choose a model first (train one on the Train & models page)"); return; }
+  post("/api/drive", { driver: `model:${id}` });
+  $("drive-model").blur();
+});
+$("model-select").addEventListener("change", (e) => e.target.blur());
 $("take-seat").addEventListener("click", () => send({ type: "seat", take: true }));
 $("rec-form").addEventListener("submit", (e) => { e.preventDefault(); action("record"); document.activeElement.blur(); });
 
@@ -219,4 +238,5 @@ setInterval(() => send({ type: "ping", t: performance.now() }), 250);
 
 connect();
 loadWorlds();
+loadModels();
 loadEpisodes();

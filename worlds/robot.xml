@@ -6,8 +6,9 @@
   <sensor> children are copied as they are. The body origin is at wheel-axle height.
   Collision: the wheels are spheres (robust and cheap on a heightfield); the cylinders are visual.
   Camera: 320x240, focal lengths in pixels chosen for a 58.5 x 46.6 degree field of view,
-  0.75 m above the ground on a mast, pitched 32 degrees down, so that the guideline
-  crosses the lower grid rows while the robot keeps its distance to the wall.
+  0.75 m above the ground on a mast, pitched 32 degrees down and turned 12 degrees towards the
+  wall side, so that the guideline crosses the lower grid rows while the robot keeps its
+  distance to the wall (looking straight ahead, it left the view whenever the robot drifted out).
 -->
 <mujoco model="pioneer3at">
   <default>
@@ -39,7 +40,7 @@
       <geom name="kinect_box" type="box" size="0.03 0.14 0.025" pos="0.1 0 0.64" mass="0.4"
             rgba="0.05 0.05 0.05 1"/>
       <site name="imu" pos="0 0 0.06" size="0.01"/>
-      <camera name="kinect" pos="0.135 0 0.6425" xyaxes="0 -1 0 0.5299 0 0.8480"
+      <camera name="kinect" pos="0.135 0 0.6425" xyaxes="-0.2079 -0.9781 0 0.5183 -0.1102 0.8480"
               resolution="320 240" sensorsize="0.00384 0.00288" focalpixel="285.99 278.58"/>
       <body name="wheel_fl" pos="0.134 0.2 0">
         <joint name="wheel_fl" type="hinge" axis="0 1 0"/>

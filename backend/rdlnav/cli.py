@@ -34,12 +34,23 @@ class _Progress:
         )
 
 
-def _controller(name: str, world, seed: int, noise: float):  # noqa: ANN001, ANN202
+def _controller(name: str, world, seed: int, noise: float, mode: str | None = None):  # noqa: ANN001, ANN202
     from rdlnav.control import ExpertCfg, ExpertController, RandomWalkController
 
     if name == "expert":
         return ExpertController(world, ExpertCfg(noise=noise), seed=seed)
-    return RandomWalkController(seed=seed)
+    if name == "random":
+        return RandomWalkController(seed=seed)
+    from rdlnav.learning import load_controller
+    from rdlnav.settings import get_settings
+
+    return load_controller(name.removeprefix("model:"), get_settings().models_dir, mode=mode)
+
+
+def _driver(text: str) -> str:
+    if text in ("expert", "random") or (text.startswith("model:") and len(text) > 6):
+        return text
+    raise argparse.ArgumentTypeError(f"expected expert, random or model:ID|PATH, got {text!r}")
 
 
 def _failure_table(failures: dict[str, int], steps: int) -> str:
@@ -88,7 +99,13 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
                     recorder.add(obs, command)
                 progress.update(_base + obs.step + 1)
 
-            controller = _controller(args.driver, world, args.seed + len(episodes), args.noise)
+            controller = _controller(
+                args.driver,
+                world,
+                args.seed + len(episodes),
+                args.noise,
+                getattr(args, "mode", None),
+            )
             result = rollout(sim, controller, steps=n, start=start, on_step=hook)
             if recorder is not None:
                 ep_id = recorder.episode_id
@@ -139,6 +156,55 @@ def _serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from rdlnav.data import make_engine
+    from rdlnav.jobs import train_cfg_from_params
+    from rdlnav.learning import train
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+    db = args.db or settings.database_url or settings.default_db_path
+    cfg = train_cfg_from_params(
+        {
+            "controller": args.controller,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "autoencoder_id": args.autoencoder,
+            "autoencoder_episodes": args.ae_episodes,
+            "output_mode": args.mode or "snap",
+            "epochs": args.epochs,
+            "autoencoder_epochs": args.ae_epochs,
+        }
+    )
+
+    def progress(event: dict) -> None:
+        if "log" in event:
+            print(f"train: {event['log']}", file=sys.stderr, flush=True)
+        elif "epoch" in event:
+            val = f", val {event['val_loss']:.4g}" if event.get("val_loss") is not None else ""
+            print(
+                f"train: {event['phase']} epoch {event['epoch']}/{event['epochs']}: loss "
+                f"{event['loss']:.4g}{val}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    record = train(cfg, engine=make_engine(db), models_dir=settings.models_dir, progress=progress)
+    out = {
+        "model_id": record.id,
+        "controller": record.kind,
+        "path": record.path,
+        "metrics": record.metrics,
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"model {record.id} ({record.kind}) saved in {record.path}")
+        for k, v in record.metrics.items():
+            print(f"  {k:24} {v}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from rdlnav.bench import run_benchmarks
 
@@ -155,7 +221,19 @@ def _parser() -> argparse.ArgumentParser:
             default="train",
             help="a world name in worlds/ (train, test) or a path to a world file",
         )
-        sp.add_argument("--driver", choices=("expert", "random"), default="expert")
+        sp.add_argument(
+            "--driver",
+            type=_driver,
+            default="expert",
+            help="expert, random, or model:ID|PATH (a trained model)",
+        )
+        sp.add_argument(
+            "--mode",
+            choices=("snap", "continuous"),
+            default=None,
+            help="models only: snap the output to the nearest command, or apply it "
+            "as it is within [-20, +30] (default: the model's own setting)",
+        )
         sp.add_argument("--steps", type=_positive_int, default=steps)
         sp.add_argument("--seed", type=int, default=0)
         sp.add_argument("--start", type=int, default=0, help="index of the first start pose")
@@ -195,6 +273,34 @@ def _parser() -> argparse.ArgumentParser:
         default=0,
         help="loopback port of the internal 3D-view server (default: any free)",
     )
+    tr = sub.add_parser("train", help="train a controller on recorded episodes")
+    tr.add_argument("--controller", choices=("sdl", "rdl", "mlp-lstm"), required=True)
+    tr.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    tr.add_argument(
+        "--episodes",
+        default=None,
+        help="episode selector, e.g. world=train,tag=demo,split=train (default all)",
+    )
+    tr.add_argument(
+        "--ae-episodes",
+        default=None,
+        help="episodes whose depth grids train the autoencoder (default all)",
+    )
+    tr.add_argument("--autoencoder", default=None, help="reuse this autoencoder id")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument(
+        "--epochs", type=_positive_int, default=None, help="override the controller's epochs"
+    )
+    tr.add_argument(
+        "--ae-epochs", type=_positive_int, default=None, help="override the autoencoder's epochs"
+    )
+    tr.add_argument(
+        "--mode",
+        choices=("snap", "continuous"),
+        default=None,
+        help="how the model's output becomes a command when it drives",
+    )
+    tr.add_argument("--json", action="store_true", help="last line of stdout is JSON")
     bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
     bench.add_argument("--world", default="train")
     bench.add_argument("--steps", type=_positive_int, default=150)
@@ -213,6 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `rdlnav` console script."""
     args = _parser().parse_args(argv)
     from rdlnav._gl import GLUnavailableError
+    from rdlnav.learning import DatasetError, ModelError
     from rdlnav.world import WorldFileError
 
     try:
@@ -222,8 +329,13 @@ def main(argv: list[str] | None = None) -> int:
             return _drive(args, record=True)
         if args.command == "serve":
             return _serve(args)
+        if args.command == "train":
+            return _train(args)
         return _bench(args)
     except WorldFileError as e:
+        print(f"rdlnav: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (ModelError, DatasetError) as e:
         print(f"rdlnav: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except GLUnavailableError as e:

@@ -62,11 +62,15 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, Path]) -> None:
         assert 40 < turned < 300, (
             f"holding Left for a second turned the robot only {turned:.1f} deg"
         )
-        page.wait_for_timeout(1000)  # the turn in progress ends; the robot goes straight
+        page.wait_for_timeout(600)  # the turn in progress ends; the robot goes straight
+        page.keyboard.press("Space")  # pause, so that the HUD and the API show one heading
+        page.wait_for_function("document.querySelector('#hud-driving').textContent === 'paused'")
+        page.wait_for_timeout(300)
         api_yaw, shown = _yaw(base), _hud_yaw(page)
         assert _angle(shown, hud0) > 40, "the HUD shows the new heading"
         assert _angle(shown, api_yaw) < 5, "the HUD and /api/state agree"
 
+        page.keyboard.press("ArrowUp")
         page.fill("#operator", "e2e")
         page.focus("body")
         page.evaluate("document.activeElement.blur()")

@@ -14,11 +14,12 @@ from fastapi import FastAPI, WebSocket
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from rdlnav.api import routes, viser_proxy
+from rdlnav.api import jobs, routes, viser_proxy
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
+from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
 from rdlnav.live import LiveCfg, LiveSession
-from rdlnav.settings import PROJECT_ROOT
+from rdlnav.settings import PROJECT_ROOT, get_settings
 from rdlnav.viewer import ViewerStreamer
 
 __all__ = ["AppCfg", "create_app"]
@@ -34,6 +35,7 @@ class AppCfg:
     world: str = "train"
     db: str | Path
     viser_port: int = 0
+    models_dir: Path | None = None
     live: LiveCfg | None = None
 
 
@@ -56,10 +58,18 @@ def create_app(cfg: AppCfg) -> FastAPI:
             log.warning(
                 "episodes left recording by a dead process marked interrupted: %s", interrupted
             )
+        models_dir = cfg.models_dir or get_settings().models_dir
+        stale = mark_interrupted_jobs(engine)
+        if stale:
+            log.warning("jobs left running by a stopped server marked interrupted: %s", stale)
+        executor = LocalExecutor(engine, db_url=str(engine.url), models_dir=models_dir)
+        executor.start()
         viser_port = cfg.viser_port or _free_port()
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL
             server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
-        live = LiveSession(cfg.live or LiveCfg(world=cfg.world), engine=engine)
+        live = LiveSession(
+            cfg.live or LiveCfg(world=cfg.world), engine=engine, models_dir=models_dir
+        )
         live.start()
         streamer = ViewerStreamer(server, live)
         streamer.start()
@@ -67,10 +77,12 @@ def create_app(cfg: AppCfg) -> FastAPI:
         hub.start()
         app.state.engine, app.state.live, app.state.hub = engine, live, hub
         app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer
+        app.state.executor, app.state.models_dir = executor, models_dir
         try:
             yield
         finally:
             await hub.stop()
+            executor.stop()
             streamer.stop()
             live.stop()
             with contextlib.redirect_stdout(io.StringIO()):
@@ -84,6 +96,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
         description="Drive, record and (soon) train the RDL off-road navigator.",
     )
     app.include_router(routes.router)
+    app.include_router(jobs.router)
     app.include_router(viser_proxy.router)
 
     @app.websocket("/ws")
@@ -93,6 +106,10 @@ def create_app(cfg: AppCfg) -> FastAPI:
     @app.get("/", include_in_schema=False)
     def index() -> FileResponse:
         return FileResponse(FRONTEND / "index.html")
+
+    @app.get("/train", include_in_schema=False)
+    def train_page() -> FileResponse:
+        return FileResponse(FRONTEND / "train.html")
 
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

@@ -57,9 +57,11 @@ def state(live: LiveDep) -> StatePublic:
 
 @router.post("/drive")
 async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
-    if body.driver not in DRIVERS:
+    if body.driver not in DRIVERS and not body.driver.startswith("model:"):
         raise HTTPException(
-            422, f"driver: unknown driver {body.driver!r}; choose one of {', '.join(DRIVERS)}"
+            422,
+            f"driver: unknown driver {body.driver!r}; choose one of "
+            f"{', '.join(DRIVERS)} or model:ID",
         )
     await run_command(live, cmd.SetDriver(driver=body.driver))
     return StatePublic.model_validate(live.state)

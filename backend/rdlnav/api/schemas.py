@@ -27,7 +27,7 @@ class _In(BaseModel):
 
 
 class DriveRequest(_In):
-    driver: str = Field(description='"keyboard", "expert" or "random"', max_length=100)
+    driver: str = Field(description='"keyboard", "expert", "random" or "model:ID"', max_length=200)
 
 
 class ControlRequest(_In):
@@ -73,6 +73,8 @@ class StatePublic(BaseModel):
     command: float = Field(description="heading change in effect, degrees per control step")
     driving: bool
     driver: str
+    takeover: bool = Field(description="a person holds a key while a model drives")
+    intervention: int | None = Field(description="episode recording the current takeover")
     recording: int | None = Field(description="id of the episode being recorded, or null")
     episode_frames: int
     steps: int

@@ -2,14 +2,30 @@
 
 from rdlnav.data.db import make_engine, mark_interrupted, sqlite_url
 from rdlnav.data.recorder import Recorder, RecorderCfg, RecorderError, encode_frame
-from rdlnav.data.tables import Episode, EpisodeBase, EpisodePublic, EpisodeStatus, Frame
+from rdlnav.data.tables import (
+    JOB_ACTIVE,
+    Episode,
+    EpisodeBase,
+    EpisodePublic,
+    EpisodeStatus,
+    Frame,
+    Job,
+    JobEvent,
+    JobPublic,
+    JobStatus,
+)
 
 __all__ = [
+    "JOB_ACTIVE",
     "Episode",
     "EpisodeBase",
     "EpisodePublic",
     "EpisodeStatus",
     "Frame",
+    "Job",
+    "JobEvent",
+    "JobPublic",
+    "JobStatus",
     "Recorder",
     "RecorderCfg",
     "RecorderError",

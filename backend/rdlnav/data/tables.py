@@ -8,9 +8,21 @@ from typing import Literal
 from sqlalchemy import JSON, Column, LargeBinary, UniqueConstraint
 from sqlmodel import Field, SQLModel
 
-__all__ = ["EpisodeStatus", "Episode", "EpisodeBase", "EpisodePublic", "Frame"]
+__all__ = [
+    "Episode",
+    "EpisodeBase",
+    "EpisodePublic",
+    "EpisodeStatus",
+    "Frame",
+    "Job",
+    "JobEvent",
+    "JobPublic",
+    "JobStatus",
+]
 
 EpisodeStatus = Literal["recording", "complete", "interrupted"]
+JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]
+JOB_ACTIVE = ("queued", "running")
 
 
 def _now() -> datetime:
@@ -91,3 +103,54 @@ class Frame(SQLModel, table=True):
     guide_cells: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
     depth_png: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
     color: bytes = Field(sa_column=Column(LargeBinary, nullable=False))
+
+
+class JobBase(SQLModel):
+    """A training (later also evaluation) job run by a worker process."""
+
+    kind: str = Field(index=True)
+    params: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+
+
+class Job(JobBase, table=True):
+    """A job row: its state, progress and outcome; written by the worker, read by the API."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    status: str = Field(default="queued", index=True)
+    phase: str | None = None
+    progress: float = 0.0
+    eta_s: float | None = None
+    metrics: dict | None = Field(default=None, sa_column=Column(JSON))
+    result: dict | None = Field(default=None, sa_column=Column(JSON))
+    error: str | None = None
+    cancel_requested: bool = False
+    pid: int | None = None
+    created_at: datetime = Field(default_factory=_now)
+    started_at: datetime | None = None
+    finished_at: datetime | None = None
+
+
+class JobPublic(JobBase):
+    """A job as the API returns it."""
+
+    id: int
+    status: str
+    phase: str | None
+    progress: float
+    eta_s: float | None
+    metrics: dict | None
+    result: dict | None
+    error: str | None
+    pid: int | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class JobEvent(SQLModel, table=True):
+    """One progress or log line of a job, in order (the loss curves are made of these)."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    job_id: int = Field(foreign_key="job.id", index=True)
+    t: float
+    data: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))

@@ -23,6 +23,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import cv2
@@ -32,8 +33,10 @@ from sqlmodel import Session
 
 from rdlnav.control import Controller, ExpertController, RandomWalkController
 from rdlnav.data import Episode, Frame, Recorder
+from rdlnav.learning import LearnedController, ModelError, load_controller
 from rdlnav.live import commands as cmd
 from rdlnav.live.keyboard import KeyboardController
+from rdlnav.settings import get_settings
 from rdlnav.sim import FailureCounts, Observation, SimCfg, Simulation
 from rdlnav.world import BuiltWorld, WorldFileError, load_world
 
@@ -98,9 +101,10 @@ def depth_colormap(depth_m: np.ndarray, max_m: float) -> np.ndarray:
 class LiveSession:
     """Owns the Simulation on its own thread; everything else talks to it through commands."""
 
-    def __init__(self, cfg: LiveCfg, *, engine: Engine) -> None:
+    def __init__(self, cfg: LiveCfg, *, engine: Engine, models_dir: Path | None = None) -> None:
         self.cfg = cfg
         self.engine = engine
+        self.models_dir = models_dir or get_settings().models_dir
         self._queue: queue.Queue[cmd.Command] = queue.Queue()
         self._stop = threading.Event()
         self._ready = threading.Event()
@@ -145,8 +149,9 @@ class LiveSession:
 
     def _run(self) -> None:
         try:
-            self._load(self.cfg.world)
             self.recorder = Recorder(self.engine)
+            self.interventions = Recorder(self.engine)
+            self._load(self.cfg.world)
         except BaseException as e:  # reported to start()
             self._init_error = e
             self._ready.set()
@@ -158,8 +163,9 @@ class LiveSession:
         finally:
             self.alive = False
             self._drain_refusing()
-            if self.recorder.recording:
-                self.recorder.stop("interrupted")
+            for rec in (self.recorder, self.interventions):
+                if rec.recording:
+                    rec.stop("interrupted")
             self.sim.close()
 
     def _loop(self) -> None:
@@ -221,10 +227,12 @@ class LiveSession:
         self.running = False
         self.driver_name = "keyboard"
         self.controller: Controller = self.keyboard
+        self.step_by_human = False
         self._error: str | None = None
         self._place(0)
 
     def _place(self, start: int) -> None:
+        self._end_intervention()
         self.start_index = start
         self.obs: Observation = self.sim.reset(start)
         self.controller.reset()
@@ -246,7 +254,14 @@ class LiveSession:
             return ExpertController(self.world)
         if name == "random":
             return RandomWalkController(seed=int(time.time()))
-        raise SessionError(f"unknown driver {name!r}: choose one of {', '.join(DRIVERS)}")
+        if name.startswith("model:"):
+            try:
+                return load_controller(name.removeprefix("model:"), self.models_dir)
+            except ModelError as e:
+                raise SessionError(str(e)) from None
+        raise SessionError(
+            f"unknown driver {name!r}: choose one of {', '.join(DRIVERS)} or model:ID"
+        )
 
     # -- commands --------------------------------------------------------------------------------
 
@@ -258,12 +273,14 @@ class LiveSession:
                 self.running = True
             case cmd.Action(kind="pause"):
                 self.running = False
+                self._end_intervention()
             case cmd.Action(kind="reset"):
                 self._place(self.start_index)
             case cmd.Action(kind="next_start"):
                 assert self.world is not None
                 self._place((self.start_index + 1) % len(self.world.spec.starts))
             case cmd.SetDriver():
+                self._end_intervention()
                 self.controller = self._make_controller(c.driver)
                 self.driver_name = c.driver
                 self.controller.reset()
@@ -277,6 +294,7 @@ class LiveSession:
             case cmd.SwitchWorld():
                 if self.recorder.recording:
                     self.recorder.stop()
+                self._end_intervention()
                 self._load(c.world)
                 return self.world.spec.name
             case cmd.DeadMan():
@@ -287,17 +305,27 @@ class LiveSession:
                 raise SessionError(f"unknown command {c!r}")
         return None
 
+    @property
+    def model_driving(self) -> bool:
+        return isinstance(self.controller, LearnedController)
+
     def _key(self, c: cmd.Key) -> None:
+        """Steering keys: drive, or take over from a model while held (it resumes on release)."""
         if not c.down:
             self.keyboard.release(c.key)
             return
         self.keyboard.press(c.key)
-        if self.driver_name != "keyboard":
+        if not self.model_driving and self.driver_name != "keyboard":
             self.controller = self.keyboard
             self.driver_name = "keyboard"
         new = self.keyboard.command()
-        if self.running and self.in_step and new != self.sim.step_command:
+        if self.running and self.in_step and (new != self.sim.step_command or self.model_driving):
             self.sim.relabel(new)
+            self.step_by_human = self.model_driving
+
+    def _end_intervention(self) -> None:
+        if getattr(self, "interventions", None) is not None and self.interventions.recording:
+            self.interventions.stop()
 
     def _start_recording(self, c: cmd.StartRecording) -> int:
         if self.recorder.recording:
@@ -332,7 +360,13 @@ class LiveSession:
     # -- stepping --------------------------------------------------------------------------------
 
     def _begin(self) -> None:
-        self.sim.begin_step(self.controller.act(self.obs))
+        command = self.controller.act(self.obs)
+        # A model keeps watching while a person holds a key, so its memory is current when it
+        # resumes; the key's command is the one that drives.
+        self.step_by_human = self.model_driving and bool(self.keyboard.held)
+        if self.step_by_human:
+            command = self.keyboard.command()
+        self.sim.begin_step(command)
         self.in_step, self.elapsed = True, 0.0
 
     def _tick(self, dt: float) -> None:
@@ -353,7 +387,7 @@ class LiveSession:
 
     def _boundary(self) -> None:
         done, command = self.obs, self.sim.step_command
-        self._finish(done, command)
+        self._finish(done, command, human=self.step_by_human)
         self.obs = self.sim.end_step()
         if self.obs.failures.needs_reset:
             self._finish(self.obs, self.controller.act(self.obs))
@@ -361,12 +395,29 @@ class LiveSession:
         self._begin()  # the next step starts now, so a command is always in effect
         self._show(self.obs.rgb, self.obs.depth, self.obs.features.guide_cells)
 
-    def _finish(self, obs: Observation, command: float) -> None:
-        """A control step is over: count its failures and record it."""
+    def _finish(self, obs: Observation, command: float, *, human: bool = False) -> None:
+        """A control step is over: count its failures and record it.
+
+        Steps a person drove during a model's drive also go into an episode of their own,
+        tagged `intervention`: each takeover becomes one episode (human-gated DAgger data).
+        """
         self.steps += 1
         self.counts.add(obs.failures)
         if self.recorder.recording:
             self.recorder.add(obs, command)
+        if human:
+            if not self.interventions.recording:
+                assert self.world is not None
+                self.interventions.start(
+                    world=self.world.spec.name,
+                    driver="keyboard",
+                    control_period_s=self.sim.control_period_s,
+                    tags=["intervention", self.driver_name],
+                    notes=f"takeover while {self.driver_name} drove",
+                )
+            self.interventions.add(obs, command)
+        else:
+            self._end_intervention()
 
     # -- publishing ------------------------------------------------------------------------------
 
@@ -423,6 +474,8 @@ class LiveSession:
             "command": self.sim.step_command if (self.running and self.in_step) else 0.0,
             "driving": self.running,
             "driver": self.driver_name,
+            "takeover": self.model_driving and bool(self.keyboard.held),
+            "intervention": self.interventions.episode_id,
             "keys": self.keyboard.held,
             "recording": self.recorder.episode_id,
             "episode_frames": self.recorder.frames if self.recorder.recording else 0,

@@ -1,0 +1,141 @@
+"""The local executor: one worker process per job, watched from the server.
+
+The server process never trains: it spawns a worker (multiprocessing, spawn) and a monitor
+thread watches it. A worker that dies without finishing its job (a crash, an out-of-memory
+kill) has its job marked failed with the exit code; a cancel is asked through the job row and
+enforced by terminating the worker if it does not stop by itself.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import signal
+import threading
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import Engine
+from sqlmodel import Session, select
+
+from rdlnav.data import JOB_ACTIVE, Job
+from rdlnav.jobs.worker import worker_main
+
+__all__ = ["LocalExecutor", "mark_interrupted_jobs"]
+
+log = logging.getLogger(__name__)
+_CANCEL_GRACE_S = 5.0
+
+
+def mark_interrupted_jobs(engine: Engine) -> list[int]:
+    """Jobs left queued or running by a server that is gone become interrupted."""
+    ids = []
+    with Session(engine) as s:
+        for job in s.exec(select(Job).where(Job.status.in_(JOB_ACTIVE))).all():  # type: ignore[attr-defined]
+            job.status, job.error = "interrupted", "the server stopped while the job was active"
+            job.finished_at = datetime.now(UTC)
+            s.add(job)
+            ids.append(job.id)
+        s.commit()
+    return ids
+
+
+def _exit_reason(code: int | None) -> str:
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"the worker process was killed ({name})"
+    return f"the worker process exited with code {code} before finishing"
+
+
+class LocalExecutor:
+    """Runs jobs in local worker processes."""
+
+    def __init__(self, engine: Engine, *, db_url: str, models_dir: Path) -> None:
+        self.engine, self.db_url, self.models_dir = engine, db_url, models_dir
+        self._ctx = mp.get_context("spawn")
+        self._procs: dict[int, Any] = {}
+        self._cancel_at: dict[int, float] = {}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="rdlnav-jobs", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop watching; running workers are terminated and their jobs interrupted."""
+        self._stop.set()
+        self._thread.join(timeout=5)
+        with self._lock:
+            for proc in self._procs.values():
+                proc.terminate()
+            for proc in self._procs.values():
+                proc.join(timeout=5)
+            self._procs.clear()
+        mark_interrupted_jobs(self.engine)
+
+    def submit(self, *, kind: str, params: dict[str, Any]) -> Job:
+        """Create a job row and start its worker."""
+        with Session(self.engine) as s:
+            job = Job(kind=kind, params=params)
+            s.add(job)
+            s.commit()
+            s.refresh(job)
+        proc = self._ctx.Process(
+            target=worker_main,
+            args=(job.id, self.db_url, str(self.models_dir)),
+            name=f"rdlnav-job-{job.id}",
+            daemon=True,
+        )
+        proc.start()
+        with self._lock:
+            self._procs[job.id] = proc
+        return job
+
+    def cancel(self, job_id: int) -> None:
+        """Ask a job to stop; its worker is terminated if it has not stopped within 5 s."""
+        with Session(self.engine) as s:
+            job = s.get(Job, job_id)
+            if job is None or job.status not in JOB_ACTIVE:
+                return
+            job.cancel_requested = True
+            s.add(job)
+            s.commit()
+        self._cancel_at[job_id] = time.monotonic()
+
+    def _watch(self) -> None:
+        while not self._stop.wait(0.3):
+            with self._lock:
+                items = list(self._procs.items())
+            for job_id, proc in items:
+                try:
+                    self._check(job_id, proc)
+                except Exception:  # the watch outlives any one bad check
+                    log.exception("job %s check failed", job_id)
+
+    def _check(self, job_id: int, proc: Any) -> None:
+        asked = self._cancel_at.get(job_id)
+        if proc.is_alive():
+            if asked is not None and time.monotonic() - asked > _CANCEL_GRACE_S:
+                proc.terminate()
+            return
+        proc.join()
+        with self._lock:
+            self._procs.pop(job_id, None)
+        self._cancel_at.pop(job_id, None)
+        with Session(self.engine) as s:
+            job = s.get(Job, job_id)
+            if job is None or job.status not in JOB_ACTIVE:
+                return
+            if job.cancel_requested:
+                job.status, job.error = "cancelled", "cancelled by the user"
+            else:
+                job.status, job.error = "failed", _exit_reason(proc.exitcode)
+            job.finished_at = datetime.now(UTC)
+            s.add(job)
+            s.commit()

@@ -1,0 +1,83 @@
+"""A trained model as a Controller: the same perception features in, a command out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from rdlnav.control import COMMANDS, OutputMode
+from rdlnav.learning.nets import MLPLSTM, ElmanRDL, Encoder, MLPLSTMCfg
+from rdlnav.learning.registry import ModelError, ModelRecord, load_record, load_tensors
+from rdlnav.sim import Observation
+
+__all__ = ["LearnedController", "load_controller"]
+
+N_GRID = 96
+
+
+def _part(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tensor]:
+    return {k[len(prefix) :]: v for k, v in tensors.items() if k.startswith(prefix)}
+
+
+class LearnedController:
+    """Drives with an SDL, RDL or MLP-LSTM model; keeps the recurrent state between steps."""
+
+    def __init__(self, record: ModelRecord, *, mode: OutputMode | None = None) -> None:
+        if record.kind not in ("sdl", "rdl", "mlp-lstm"):
+            raise ModelError(f"model {record.id} is a {record.kind}, not a controller")
+        record.check_layout()
+        self.record = record
+        self.name = f"model:{record.id}"
+        self.mode: OutputMode = mode or record.config.get("output_mode", "snap")
+        self.scale = float(record.config.get("scale_deg", 30.0))
+        tensors = load_tensors(record)
+        self._mean = np.array(record.normalisation["grid_mean"], np.float32)
+        self._std = np.array(record.normalisation["grid_std"], np.float32)
+        self._encoder: Encoder | None = None
+        if record.kind != "mlp-lstm":
+            self._encoder = Encoder(tuple(record.config["autoencoder"]["widths"]))
+            self._encoder.load_state_dict(_part(tensors, "encoder."))
+            self._encoder.eval()
+        n_in = int(record.config["n_inputs"])
+        if record.kind == "sdl":
+            self._net: torch.nn.Module = torch.nn.Linear(n_in, 1)
+        elif record.kind == "rdl":
+            self._net = ElmanRDL(n_in, int(record.config["rdl"]["hidden"]))
+        else:
+            cfg = record.config["mlp_lstm"]
+            self._net = MLPLSTM(n_in, MLPLSTMCfg(mlp=tuple(cfg["mlp"]), lstm=cfg["lstm"]))
+        self._net.load_state_dict(_part(tensors, "head."))
+        self._net.eval()
+        self.reset()
+
+    def reset(self) -> None:
+        init = getattr(self._net, "initial_state", None)
+        self._state = init(1) if init else None
+
+    @torch.no_grad()
+    def raw_output(self, features: np.ndarray) -> float:
+        """The network's real-valued output in degrees for one feature vector."""
+        grid = torch.from_numpy(((features[:N_GRID] - self._mean) / self._std)[None])
+        if self._encoder is None:
+            x = grid
+        else:
+            x = torch.cat([self._encoder(grid), torch.from_numpy(features[None, N_GRID:])], 1)
+        if isinstance(self._net, ElmanRDL):
+            y, self._state = self._net.step(x, self._state)
+        elif isinstance(self._net, MLPLSTM):
+            y, self._state = self._net(x[:, None], self._state)
+        else:
+            y = self._net(x)
+        return float(y.reshape(-1)[0]) * self.scale
+
+    def act(self, obs: Observation) -> float:
+        return COMMANDS.apply(self.raw_output(obs.features.vector.astype(np.float32)), self.mode)
+
+
+def load_controller(
+    ref: str | Path, models_dir: Path, *, mode: OutputMode | None = None
+) -> LearnedController:
+    """A controller from a model id or path."""
+    return LearnedController(load_record(ref, models_dir), mode=mode)

@@ -1,0 +1,190 @@
+"""Training data from the recorder: episode selection, effective labels, episode-wise splits."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from sqlalchemy import Engine
+from sqlmodel import Session, select
+
+from rdlnav.data import Episode, Frame
+
+__all__ = [
+    "DatasetError",
+    "EpisodeData",
+    "EpisodeSelector",
+    "SelectorError",
+    "effective_labels",
+    "load_episodes",
+    "parse_selector",
+    "split_episodes",
+]
+
+_KEYS = ("world", "tag", "split", "status", "driver", "ids")
+
+
+class DatasetError(ValueError):
+    """The data asked for cannot be used for training; the message says why."""
+
+
+class SelectorError(DatasetError):
+    """An episode selector that cannot be parsed; the message says which part."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodeSelector:
+    """Which episodes to train on. Every given filter must hold; tags must all be present."""
+
+    world: str | None = None
+    tags: tuple[str, ...] = ()
+    split: str | None = None
+    status: tuple[str, ...] = ("complete", "interrupted")
+    driver: str | None = None
+    ids: tuple[int, ...] = ()
+
+    def as_text(self) -> str:
+        parts = [f"world={self.world}"] if self.world else []
+        parts += [f"tag={t}" for t in self.tags]
+        if self.split:
+            parts.append(f"split={self.split}")
+        parts.append("status=" + "|".join(self.status))
+        if self.driver:
+            parts.append(f"driver={self.driver}")
+        if self.ids:
+            parts.append("ids=" + "|".join(str(i) for i in self.ids))
+        return ",".join(parts)
+
+
+def _ids(text: str) -> tuple[int, ...]:
+    out: list[int] = []
+    for part in text.split("|"):
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part.strip())
+        if not m:
+            raise SelectorError(f"ids: {part!r} is not an id or a range like 3-7")
+        lo, hi = int(m[1]), int(m[2] or m[1])
+        out.extend(range(lo, hi + 1))
+    return tuple(out)
+
+
+def parse_selector(text: str | None) -> EpisodeSelector:
+    """Parse `world=train,tag=demo,split=train,status=complete|interrupted,ids=1-4|9`."""
+    if not text or text.strip() in ("", "all"):
+        return EpisodeSelector()
+    fields: dict = {"tags": []}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not sep or key not in _KEYS or not value:
+            raise SelectorError(
+                f"episode selector: {item!r} is not key=value with a key in {', '.join(_KEYS)}"
+            )
+        if key == "tag":
+            fields["tags"].append(value)
+        elif key == "status":
+            fields["status"] = tuple(v for v in value.split("|") if v)
+        elif key == "ids":
+            fields["ids"] = _ids(value)
+        else:
+            fields[key] = value
+    fields["tags"] = tuple(fields["tags"])
+    return EpisodeSelector(**fields)
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodeData:
+    """The frames of one episode that training may use, in order."""
+
+    episode_id: int
+    features: np.ndarray  # (T, 100): the perception feature vector, as recorded
+    commands: np.ndarray  # (T,) effective labels in degrees
+    frame_index: np.ndarray  # (T,) recorded frame indices (gaps where frames were excluded)
+
+    def __len__(self) -> int:
+        return len(self.commands)
+
+
+def effective_labels(
+    session: Session, episode_id: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frame indices, commands, included) of an episode, as training must see them.
+
+    Today the effective label is the recorded command and every frame is included; the labeler
+    layers its non-destructive edits (relabelled ranges, excluded frames, trims) on top of this
+    one function, so that training code never changes.
+    """
+    rows = session.exec(
+        select(Frame.index, Frame.command)
+        .where(Frame.episode_id == episode_id)
+        .order_by(Frame.index)
+    ).all()
+    index = np.array([r[0] for r in rows], dtype=np.int64)
+    commands = np.array([r[1] for r in rows], dtype=np.float32)
+    return index, commands, np.ones(len(rows), dtype=bool)
+
+
+def _matches(ep: Episode, sel: EpisodeSelector) -> bool:
+    if sel.world and ep.world != sel.world:
+        return False
+    if sel.split and ep.split != sel.split:
+        return False
+    if sel.status and ep.status not in sel.status:
+        return False
+    if sel.driver and ep.driver != sel.driver:
+        return False
+    if sel.ids and ep.id not in sel.ids:
+        return False
+    return all(t in (ep.tags or []) for t in sel.tags)
+
+
+def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData]:
+    """The selected episodes' features and effective labels (excluded frames dropped)."""
+    out = []
+    with Session(engine) as session:
+        episodes = session.exec(
+            select(Episode)
+            .where(Episode.deleted_at.is_(None))  # type: ignore[union-attr]
+            .order_by(Episode.id)
+        ).all()
+        for ep in episodes:
+            if not _matches(ep, selector):
+                continue
+            index, commands, included = effective_labels(session, ep.id)
+            rows = session.exec(
+                select(Frame.index, Frame.grid, Frame.expert)
+                .where(Frame.episode_id == ep.id)
+                .order_by(Frame.index)
+            ).all()
+            feats = np.array(
+                [
+                    np.concatenate([np.frombuffer(g, "<f4"), np.frombuffer(e, "<f4")])
+                    for _, g, e in rows
+                ],
+                dtype=np.float32,
+            ).reshape(len(rows), -1)
+            if included.sum() < 2:
+                continue
+            out.append(
+                EpisodeData(
+                    episode_id=ep.id,
+                    features=feats[included],
+                    commands=commands[included],
+                    frame_index=index[included],
+                )
+            )
+    return out
+
+
+def split_episodes(
+    episodes: list[EpisodeData], *, val_fraction: float, seed: int
+) -> tuple[list[EpisodeData], list[EpisodeData]]:
+    """Train / validation split by whole episodes (never by frame)."""
+    if len(episodes) < 2 or val_fraction <= 0:
+        return list(episodes), []
+    order = np.random.default_rng(seed).permutation(len(episodes))
+    n_val = max(1, round(val_fraction * len(episodes)))
+    n_val = min(n_val, len(episodes) - 1)
+    val = [episodes[i] for i in sorted(order[:n_val])]
+    train = [episodes[i] for i in sorted(order[n_val:])]
+    return train, val

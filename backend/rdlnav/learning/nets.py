@@ -1,0 +1,163 @@
+"""The networks of the paper (section 3) and its MLP-LSTM baseline, each beside its config.
+
+- Deep autoencoder 96-80-60-50-30-20-30-50-60-80-96: tanh in the first four encoder layers,
+  logistic sigmoid in the 20-unit middle layer (the features are positive); the decoder mirrors
+  it with tanh hidden layers and a linear output (the inputs are standardised).
+- Basic SDL: [20 encoder features, 4 expert features] -> one linear unit, least squares.
+- RDL: the same 24 values -> an Elman layer of 24 logistic units
+  s_k = sigmoid(W_rec s_{k-1} + W_v v_k + b) -> one linear unit, trained by BPTT.
+- MLP-LSTM: the 96-value depth grid -> a small MLP -> an LSTM -> one linear unit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+__all__ = [
+    "Autoencoder",
+    "AutoencoderCfg",
+    "ElmanRDL",
+    "Encoder",
+    "MLPLSTM",
+    "MLPLSTMCfg",
+    "RDLCfg",
+    "SDLHead",
+]
+
+
+@dataclass(frozen=True, kw_only=True)
+class AutoencoderCfg:
+    """Layer widths from the input to the middle layer; the decoder mirrors them."""
+
+    widths: tuple[int, ...] = (96, 80, 60, 50, 30, 20)
+    epochs: int = 150
+    batch_size: int = 128
+    lr: float = 2e-3
+    weight_decay: float = 0.0
+
+
+class Encoder(nn.Module):
+    """96 -> 80 -> 60 -> 50 -> 30 (tanh) -> 20 (logistic sigmoid)."""
+
+    def __init__(self, widths: tuple[int, ...]) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        for i, (a, b) in enumerate(zip(widths[:-1], widths[1:], strict=True)):
+            layers += [nn.Linear(a, b), nn.Sigmoid() if i == len(widths) - 2 else nn.Tanh()]
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+class Autoencoder(nn.Module):
+    """The encoder and its mirror-image decoder; trained on depth grids alone (eq. 5)."""
+
+    def __init__(self, cfg: AutoencoderCfg) -> None:
+        super().__init__()
+        self.encoder = Encoder(cfg.widths)
+        rev = cfg.widths[::-1]
+        layers: list[nn.Module] = []
+        for i, (a, b) in enumerate(zip(rev[:-1], rev[1:], strict=True)):
+            layers.append(nn.Linear(a, b))
+            if i < len(rev) - 2:
+                layers.append(nn.Tanh())
+        self.decoder = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.decoder(self.encoder(x))
+
+
+class SDLHead(nn.Module):
+    """One linear output unit over v; its weights come from least squares, not gradients."""
+
+    def __init__(self, n_in: int) -> None:
+        super().__init__()
+        self.out = nn.Linear(n_in, 1)
+
+    def forward(self, v: torch.Tensor) -> torch.Tensor:
+        return self.out(v).squeeze(-1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RDLCfg:
+    """The Elman layer (24 logistic units) and its BPTT schedule.
+
+    Truncated BPTT: episodes are cut into windows of `window` steps; each window starts from
+    the state the previous window of its episode ended in (detached), so memory spans whole
+    episodes while gradients flow `window` steps back.
+    """
+
+    hidden: int = 24
+    epochs: int = 300
+    window: int = 48
+    lr: float = 5e-3
+    weight_decay: float = 1e-5
+    clip_grad: float = 1.0
+
+
+class ElmanRDL(nn.Module):
+    """s_k = sigmoid(W_rec s_{k-1} + W_v v_k + b); output = linear(s_k)  (eq. 6)."""
+
+    def __init__(self, n_in: int, hidden: int) -> None:
+        super().__init__()
+        self.w_v = nn.Linear(n_in, hidden)
+        self.w_rec = nn.Linear(hidden, hidden, bias=False)
+        self.out = nn.Linear(hidden, 1)
+        self.hidden = hidden
+
+    def initial_state(self, batch: int) -> torch.Tensor:
+        return torch.zeros(batch, self.hidden)
+
+    def step(self, v: torch.Tensor, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        s = torch.sigmoid(self.w_rec(s) + self.w_v(v))
+        return self.out(s).squeeze(-1), s
+
+    def forward(self, v: torch.Tensor, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """v: (batch, time, n_in) -> outputs (batch, time) and the last state."""
+        outs = []
+        for t in range(v.shape[1]):
+            y, s = self.step(v[:, t], s)
+            outs.append(y)
+        return torch.stack(outs, dim=1), s
+
+
+@dataclass(frozen=True, kw_only=True)
+class MLPLSTMCfg:
+    """Paper Fig. 7: depth grid -> MLP -> LSTM -> output, trained end to end."""
+
+    mlp: tuple[int, ...] = (64, 32)
+    lstm: int = 32
+    epochs: int = 200
+    window: int = 48
+    lr: float = 3e-3
+    weight_decay: float = 1e-5
+    clip_grad: float = 1.0
+
+
+class MLPLSTM(nn.Module):
+    """An MLP over the 96-value grid, an LSTM layer, and a linear output unit."""
+
+    def __init__(self, n_in: int, cfg: MLPLSTMCfg) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        width = n_in
+        for w in cfg.mlp:
+            layers += [nn.Linear(width, w), nn.Tanh()]
+            width = w
+        self.mlp = nn.Sequential(*layers)
+        self.lstm = nn.LSTM(width, cfg.lstm, batch_first=True)
+        self.out = nn.Linear(cfg.lstm, 1)
+        self.hidden = cfg.lstm
+
+    def initial_state(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.zeros(1, batch, self.hidden), torch.zeros(1, batch, self.hidden)
+
+    def forward(
+        self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor]
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        h, state = self.lstm(self.mlp(x), state)
+        return self.out(h).squeeze(-1), state

@@ -1,0 +1,88 @@
+"""The paper's networks: widths, activations, least squares, and a recurrence that remembers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from rdlnav.learning import Autoencoder, AutoencoderCfg, ElmanRDL, Encoder, RDLCfg
+from rdlnav.learning.train import SCALE, _fit_recurrent, _fit_sdl
+
+
+def test_autoencoder_widths_and_activations() -> None:
+    ae = Autoencoder(AutoencoderCfg())
+    linears = [m for m in ae.modules() if isinstance(m, nn.Linear)]
+    widths = [linears[0].in_features] + [m.out_features for m in linears]
+    assert widths == [96, 80, 60, 50, 30, 20, 30, 50, 60, 80, 96]
+    acts = [type(m) for m in ae.encoder.net if not isinstance(m, nn.Linear)]
+    assert acts == [nn.Tanh, nn.Tanh, nn.Tanh, nn.Tanh, nn.Sigmoid]
+    h = ae.encoder(torch.randn(64, 96) * 10)
+    assert h.shape == (64, 20) and bool((h > 0).all()), "middle-layer features are positive"
+
+
+def test_encoder_is_its_own_module_and_freezes_in_one_line() -> None:
+    enc = Encoder((96, 80, 60, 50, 30, 20))
+    enc.requires_grad_(False)
+    assert not any(p.requires_grad for p in enc.parameters())
+
+
+def test_rdl_is_an_elman_layer_of_24_logistic_units() -> None:
+    net = ElmanRDL(24, RDLCfg().hidden)
+    assert net.w_rec.weight.shape == (24, 24) and net.w_v.weight.shape == (24, 24)
+    _, s = net.step(torch.randn(3, 24), net.initial_state(3))
+    assert s.shape == (3, 24) and bool(((s > 0) & (s < 1)).all())
+    v, s0 = torch.randn(1, 24), torch.rand(1, 24)
+    y, s1 = net.step(v, s0)
+    expected = torch.sigmoid(s0 @ net.w_rec.weight.T + v @ net.w_v.weight.T + net.w_v.bias)
+    assert torch.allclose(s1, expected) and torch.allclose(y, net.out(expected).squeeze(-1))
+
+
+def test_sdl_weights_equal_numpy_least_squares() -> None:
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(500, 24)).astype(np.float32)
+    y = (x @ rng.normal(size=24) * 10 + rng.normal(size=500)).astype(np.float32)
+    head = _fit_sdl([(x[:300], y[:300]), (x[300:], y[300:])])
+    a = np.concatenate([x, np.ones((500, 1))], axis=1)
+    w, *_ = np.linalg.lstsq(a, y / SCALE, rcond=None)
+    assert np.allclose(head.weight.detach().numpy()[0], w[:-1], atol=1e-5)
+    assert head.bias.item() == pytest.approx(w[-1], abs=1e-5)
+
+
+def _memory_task(n: int, length: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """A cue appears once; the label is +30 for the next 6 steps, then 0: a pit out of view."""
+    rng = np.random.default_rng(seed)
+    seqs = []
+    for _ in range(n):
+        x = np.zeros((length, 24), np.float32)
+        y = np.zeros(length, np.float32)
+        for t in rng.choice(np.arange(2, length - 8), size=3, replace=False):
+            x[t, 0] = 1.0
+            y[t : t + 6] = 30.0
+        seqs.append((x, y))
+    return seqs
+
+
+def test_rdl_learns_what_a_memoryless_model_cannot() -> None:
+    torch.manual_seed(0)
+    train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
+    net = ElmanRDL(24, 24)
+    _fit_recurrent(
+        net,
+        train,
+        epochs=300,
+        window=60,
+        lr=0.02,
+        weight_decay=0.0,
+        clip=1.0,
+        val=[],
+        progress=lambda e: None,
+        should_stop=lambda: False,
+    )
+    from rdlnav.learning.train import _evaluate
+
+    rdl = _evaluate(net, test)
+    sdl = _evaluate(_fit_sdl(train), test)
+    assert rdl["command_accuracy"] > 0.95
+    assert sdl["command_accuracy"] < 0.9 and rdl["mse"] < 0.3 * sdl["mse"]
