@@ -15,6 +15,8 @@ REAL_TIME_GOAL = 15.0
 CEILING_GOAL = 0.8
 KEY_LATENCY_GOAL_MS = 100
 POSE_HZ_GOAL = 30
+TRAIN_GOAL_S = 120
+INFER_GOAL_MS = 1.0
 
 
 def _sim_figures(world_name: str, steps: int) -> dict:
@@ -174,13 +176,58 @@ def _teleop_figures(world_name: str, trials: int) -> dict:
     }
 
 
-def run_benchmarks(*, world: str, steps: int, as_json: bool, trials: int = 20) -> int:
+def _learning_figures(world_name: str, frames: int) -> dict:
+    """Autoencoder + RDL training time on `frames` noisy-expert frames, and inference latency."""
+    from rdlnav.control import ExpertCfg, ExpertController, rollout
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.learning import TrainCfg, load_controller, train
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    world = load_world(world_name)
+    sim = Simulation(world)
+    with tempfile.TemporaryDirectory() as tmp:
+        engine = make_engine(Path(tmp) / "learn.db")
+        rec = Recorder(engine)
+        observations = []
+        per_episode = 470
+        for i in range(0, frames, per_episode):
+            rec.start(world=world_name, driver="expert", control_period_s=0.4)
+            rollout(
+                sim,
+                ExpertController(world, ExpertCfg(noise=0.5), seed=i),
+                steps=min(per_episode, frames - i),
+                start=i // per_episode,
+                on_step=lambda o, c: (rec.add(o, c), observations.append(o)),
+            )
+            rec.stop()
+        sim.close()
+        t0 = time.perf_counter()
+        record = train(TrainCfg(controller="rdl"), engine=engine, models_dir=Path(tmp) / "m")
+        train_s = time.perf_counter() - t0
+        controller = load_controller(record.id, Path(tmp) / "m")
+        t0 = time.perf_counter()
+        for obs in observations:
+            controller.act(obs)
+        infer_ms = (time.perf_counter() - t0) / len(observations) * 1000
+        engine.dispose()
+    return {
+        "train_frames": frames,
+        "ae_plus_rdl_train_s": train_s,
+        "inference_ms_per_step": infer_ms,
+    }
+
+
+def run_benchmarks(
+    *, world: str, steps: int, as_json: bool, trials: int = 20, learning_frames: int = 5640
+) -> int:
     """Run the benchmarks and print them; returns the process exit code."""
     sim = _sim_figures(world, steps)
     rec = _recorder_figures(world, min(steps, 200))
     tele = _teleop_figures(world, trials)
+    learn = _learning_figures(world, learning_frames) if learning_frames else {}
     if as_json:
-        print(json.dumps(sim | rec | tele))
+        print(json.dumps(sim | rec | tele | learn))
         return 0
     print(f"world {world}, {steps} control steps, cameras rendered every step")
     print(

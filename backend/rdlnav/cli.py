@@ -208,7 +208,9 @@ def _train(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from rdlnav.bench import run_benchmarks
 
-    return run_benchmarks(world=args.world, steps=args.steps, as_json=args.json)
+    return run_benchmarks(
+        world=args.world, steps=args.steps, as_json=args.json, learning_frames=args.learning_frames
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -304,6 +306,12 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
     bench.add_argument("--world", default="train")
     bench.add_argument("--steps", type=_positive_int, default=150)
+    bench.add_argument(
+        "--learning-frames",
+        type=int,
+        default=5640,
+        help="noisy-expert frames for the training benchmark (0 skips it)",
+    )
     bench.add_argument("--json", action="store_true")
     return p
 

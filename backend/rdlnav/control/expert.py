@@ -26,8 +26,8 @@ class ExpertCfg:
     """Gains and habits of the scripted expert; noise 0 is the clean ceiling."""
 
     lookahead_m: float = 1.3
-    far_tolerance_m: float = 0.15
-    near_tolerance_m: float = 0.12
+    far_tolerance_m: float = 0.3
+    near_tolerance_m: float = 0.2
     pit_clearance_m: float = 0.4
     pit_approach_m: float = 3.2
     pit_exit_m: float = 0.6

@@ -1,0 +1,49 @@
+"""Live demo: a model drives; holding a key takes over, and the takeover is an episode."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from sqlmodel import Session, select
+
+from rdlnav.data import Episode, Frame, make_engine
+from rdlnav.learning import AutoencoderCfg, TrainCfg, train
+from rdlnav.live import LiveCfg, LiveSession
+from rdlnav.live import commands as cmd
+from tests.conftest import write_world
+from tests.jobs.test_jobs_api import _record
+
+
+def test_takeover_is_recorded_as_an_intervention_episode(tmp_path: Path) -> None:
+    world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
+    _record(db, world)
+    engine = make_engine(db)
+    model = train(
+        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=5)),
+        engine=engine,
+        models_dir=models,
+    )
+    live = LiveSession(LiveCfg(world=str(world)), engine=engine, models_dir=models)
+    live.start()
+    try:
+        live.call(cmd.SetDriver(driver=f"model:{model.id}"))
+        time.sleep(0.9)
+        assert live.state["driver"] == f"model:{model.id}" and not live.state["takeover"]
+        live.call(cmd.Key(key="left", down=True))
+        time.sleep(1.3)
+        held = live.state
+        live.call(cmd.Key(key="right", down=False))
+        live.call(cmd.Key(key="left", down=False))
+        time.sleep(1.0)  # the model resumes at the next control step
+        after = live.state
+    finally:
+        live.stop()
+    assert held["takeover"] and held["command"] == 30 and held["intervention"] is not None
+    assert after["driver"] == f"model:{model.id}" and not after["takeover"]
+    assert after["intervention"] is None, "the takeover episode closes when the model resumes"
+    with Session(engine) as s:
+        ep = s.get(Episode, held["intervention"])
+        commands = s.exec(select(Frame.command).where(Frame.episode_id == ep.id)).all()
+    assert ep.status == "complete" and ep.tags == ["intervention", f"model:{model.id}"]
+    assert 2 <= len(commands) <= 5 and set(commands) == {30.0}
