@@ -44,3 +44,36 @@ def test_collect_json(tiny_world_path: Path, tmp_path: Path, capsys: pytest.Capt
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["db"] == str(db)
     assert [e["frames"] for e in out["episodes"]] == [4, 4, 2]
+
+
+def test_collect_clean_labels_keep_what_was_applied(
+    tiny_world_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    import sqlite3
+
+    db = tmp_path / "clean.db"
+    assert (
+        main(
+            [
+                "collect",
+                "--world",
+                str(tiny_world_path),
+                "--noise",
+                "1",
+                "--label",
+                "clean",
+                "--steps",
+                "80",
+                "--db",
+                str(db),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    with sqlite3.connect(db) as c:
+        rows = c.execute("select command, applied from frame").fetchall()
+    differ = [(cmd, applied) for cmd, applied in rows if applied is not None]
+    assert differ, "the noise changed some applied commands"
+    assert all(cmd != applied for cmd, applied in differ)
+    assert {cmd for cmd, _ in rows} <= {-20.0, 0.0, 30.0}

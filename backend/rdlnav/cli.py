@@ -94,11 +94,6 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
                     tags=args.tag or [],
                 )
 
-            def hook(obs, command, _base=done):  # noqa: ANN001, ANN202
-                if recorder is not None:
-                    recorder.add(obs, command)
-                progress.update(_base + obs.step + 1)
-
             controller = _controller(
                 args.driver,
                 world,
@@ -106,6 +101,16 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
                 args.noise,
                 getattr(args, "mode", None),
             )
+            clean = getattr(args, "label", "applied") == "clean" and args.driver == "expert"
+
+            def hook(obs, command, _base=done, _c=controller, _clean=clean):  # noqa: ANN001, ANN202
+                if recorder is not None:
+                    if _clean:  # label: the expert's intention; applied: what noise made of it
+                        recorder.add(obs, _c.last_clean, applied=command)
+                    else:
+                        recorder.add(obs, command)
+                progress.update(_base + obs.step + 1)
+
             result = rollout(sim, controller, steps=n, start=start, on_step=hook)
             if recorder is not None:
                 ep_id = recorder.episode_id
@@ -171,7 +176,7 @@ def _train(args: argparse.Namespace) -> int:
             "seed": args.seed,
             "autoencoder_id": args.autoencoder,
             "autoencoder_episodes": args.ae_episodes,
-            "output_mode": args.mode or "snap",
+            "output_mode": args.mode or "continuous",
             "epochs": args.epochs,
             "autoencoder_epochs": args.ae_epochs,
         }
@@ -259,6 +264,14 @@ def _parser() -> argparse.ArgumentParser:
     common(collect, 600)
     collect.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
     collect.add_argument("--operator", default=None)
+    collect.add_argument(
+        "--label",
+        choices=("applied", "clean"),
+        default="applied",
+        help="expert only: label frames with the command applied (mistakes "
+        "included, like a person's), or with the clean expert's intention "
+        "while the noise still steers the robot (recoveries, clean labels)",
+    )
     collect.add_argument("--tag", action="append", help="a tag for the episodes (repeatable)")
     serve = sub.add_parser("serve", help="start the web app: 3D view, teleop, recording")
     serve.add_argument("--host", default="127.0.0.1")

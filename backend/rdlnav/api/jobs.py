@@ -36,7 +36,7 @@ class TrainRequest(BaseModel):
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
     epochs: int | None = Field(default=None, ge=1, le=100_000)
     autoencoder_epochs: int | None = Field(default=None, ge=1, le=100_000)
-    output_mode: Literal["snap", "continuous"] = "snap"
+    output_mode: Literal["snap", "continuous"] = "continuous"
 
 
 @router.get("/training/defaults")

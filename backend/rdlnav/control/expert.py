@@ -28,6 +28,7 @@ class ExpertCfg:
     lookahead_m: float = 1.3
     far_tolerance_m: float = 0.3
     near_tolerance_m: float = 0.2
+    guard_m: float = 0.12
     pit_clearance_m: float = 0.4
     pit_approach_m: float = 3.2
     pit_exit_m: float = 0.6
@@ -67,6 +68,7 @@ class ExpertController:
         self.reset()
 
     def reset(self) -> None:
+        self.last_clean = 0.0
         self._prev = 0.0
         self._drift_left = 0
         self._drift_cmd = 0.0
@@ -95,9 +97,9 @@ class ExpertController:
         values = self.cfg.commands.values
         # Round convex corners wide: never turn towards the wall while already too close to it.
         own_error = obs.wall_distance_m - self.target_offset(obs.route_s)
-        if own_error < -2 * c.near_tolerance_m:
+        if own_error < -2 * c.guard_m:
             return max(values)
-        if own_error < -c.near_tolerance_m and error > c.far_tolerance_m:
+        if own_error < -c.guard_m and error > c.far_tolerance_m:
             return self.cfg.commands.snap(0.0)
         if error > c.far_tolerance_m:
             return min(values)
@@ -106,7 +108,7 @@ class ExpertController:
         return self.cfg.commands.snap(0.0)
 
     def act(self, obs: Observation) -> float:
-        command = self.clean_command(obs)
+        command = self.last_clean = self.clean_command(obs)
         if self.cfg.noise > 0:
             command = self._humanise(command)
         self._prev = command

@@ -49,7 +49,12 @@ def _f32(a: np.ndarray) -> bytes:
 
 
 def encode_frame(
-    episode_id: int, index: int, obs: Observation, command: float, cfg: RecorderCfg
+    episode_id: int,
+    index: int,
+    obs: Observation,
+    command: float,
+    cfg: RecorderCfg,
+    applied: float | None = None,
 ) -> dict:
     """One frame row as a dict of column values (images encoded)."""
     depth_mm = np.clip(np.rint(np.nan_to_num(obs.depth, nan=0.0) * 1000.0), 0, 65535).astype(
@@ -69,6 +74,7 @@ def encode_frame(
         "index": index,
         "t": obs.t,
         "command": float(command),
+        "applied": None if applied is None or applied == command else float(applied),
         "x": p.x,
         "y": p.y,
         "z": p.z,
@@ -147,13 +153,16 @@ class Recorder:
         self._thread.start()
         return ep.id
 
-    def add(self, obs: Observation, command: float) -> None:
-        """Queue one frame: the observation and the command chosen for it."""
+    def add(self, obs: Observation, command: float, applied: float | None = None) -> None:
+        """Queue one frame: the observation and the command chosen for it (its label).
+
+        `applied` is the command actually executed, if it differs from the label.
+        """
         if self.episode_id is None:
             raise RecorderError("no episode is recording")
         if self._error is not None:
             raise RecorderError(f"the recorder's writer failed: {self._error}") from self._error
-        self._queue.put((self._index, obs, command))
+        self._queue.put((self._index, obs, command, applied))
         self._index += 1
 
     def stop(self, status: Literal["complete", "interrupted"] = "complete") -> int:
@@ -191,8 +200,8 @@ class Recorder:
                         self._commit(episode_id, rows)
                     return
                 if item is not None:
-                    index, obs, command = item
-                    rows.append(encode_frame(episode_id, index, obs, command, self.cfg))
+                    index, obs, command, applied = item
+                    rows.append(encode_frame(episode_id, index, obs, command, self.cfg, applied))
                 if time.monotonic() - last_commit >= self.cfg.commit_interval_s:
                     if rows:
                         self._commit(episode_id, rows)

@@ -68,6 +68,9 @@ class EpisodePublic(EpisodeBase):
 class Frame(SQLModel, table=True):
     """One control step. Arrays are little-endian float32 bytes unless noted.
 
+    command: the label (the command the driver chose). applied: the command the robot executed,
+    when it differs (a noisy expert recording its clean intention); null means the same.
+
     depth_png: 16-bit PNG, millimetres (0 = no return). color: JPEG or PNG (episode.color_format).
     qpos, qvel: float64. imu: gyro(3), acc(3), quat(4). grid: the 96 depth-grid values.
     expert: the 4 expert features. guide_cells: 48 bytes, 1 where the guideline was detected.
@@ -80,6 +83,7 @@ class Frame(SQLModel, table=True):
     index: int
     t: float
     command: float
+    applied: float | None = None
     x: float
     y: float
     z: float

@@ -28,7 +28,7 @@ def train_cfg_from_params(params: dict[str, Any]):  # noqa: ANN201 (TrainCfg)
         autoencoder_episodes=params.get("autoencoder_episodes"),
         autoencoder_id=params.get("autoencoder_id"),
         seed=int(params.get("seed", 0)),
-        output_mode=params.get("output_mode", "snap"),
+        output_mode=params.get("output_mode", "continuous"),
     )
     if params.get("epochs"):
         n = int(params["epochs"])

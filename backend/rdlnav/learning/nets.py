@@ -88,13 +88,14 @@ class RDLCfg:
 
     Truncated BPTT: episodes are cut into windows of `window` steps; each window starts from
     the state the previous window of its episode ended in (detached), so memory spans whole
-    episodes while gradients flow `window` steps back.
+    episodes while gradients flow `window` steps back. With validation episodes, the weights of
+    the epoch that did best on them are kept (early stopping).
     """
 
     hidden: int = 24
-    epochs: int = 300
+    epochs: int = 600
     window: int = 48
-    lr: float = 5e-3
+    lr: float = 1e-2
     weight_decay: float = 1e-5
     clip_grad: float = 1.0
 

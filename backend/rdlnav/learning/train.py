@@ -7,6 +7,7 @@ register it. Progress goes to a callback as dicts, so the CLI prints it and a jo
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -66,7 +67,9 @@ class TrainCfg:
     autoencoder_id: str | None = None
     seed: int = 0
     val_fraction: float = 0.2
-    output_mode: OutputMode = "snap"
+    # Continuous is the default: on the Test world snapping made the learned controllers zigzag
+    # out of view (RDL: 3 lost trajectories and 836 too-far steps in 1800, against 0 and 78).
+    output_mode: OutputMode = "continuous"
     autoencoder: AutoencoderCfg = field(default_factory=AutoencoderCfg)
     rdl: RDLCfg = field(default_factory=RDLCfg)
     mlp_lstm: MLPLSTMCfg = field(default_factory=MLPLSTMCfg)
@@ -233,6 +236,7 @@ def _fit_recurrent(
 ) -> None:
     batches = _windows(seqs, window)
     opt = torch.optim.Adam(net.parameters(), lr=lr, weight_decay=weight_decay)
+    best: tuple[float, dict[str, torch.Tensor]] | None = None
     for epoch in range(epochs):
         if should_stop():
             raise Cancelled
@@ -257,7 +261,13 @@ def _fit_recurrent(
             }
             if val:
                 event["val_loss"] = _evaluate(net, val)["mse"]
+                # Early stopping: keep the weights that did best on the validation episodes.
+                if best is None or event["val_loss"] < best[0]:
+                    best = (event["val_loss"], copy.deepcopy(net.state_dict()))
+                    event["best"] = True
             progress(event)
+    if best is not None:
+        net.load_state_dict(best[1])
 
 
 @torch.no_grad()
