@@ -29,9 +29,9 @@ class ExpertCfg:
     far_tolerance_m: float = 0.3
     near_tolerance_m: float = 0.2
     guard_m: float = 0.12
-    pit_clearance_m: float = 0.4
+    pit_clearance_m: float = 0.55
     pit_approach_m: float = 3.2
-    pit_exit_m: float = 0.6
+    pit_exit_m: float = 1.0
     noise: float = 0.0
     delay_prob: float = 0.35
     drift_prob: float = 0.06

@@ -1,0 +1,46 @@
+"""Episode selection, effective labels and episode-wise splits."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rdlnav.data import make_engine
+from rdlnav.learning import load_episodes, parse_selector, split_episodes
+from rdlnav.learning.dataset import EpisodeData, SelectorError
+from tests.conftest import write_world
+from tests.jobs.test_jobs_api import _record
+
+
+def test_selector_parsing() -> None:
+    sel = parse_selector("world=train,tag=demo,tag=night,split=val,status=complete,ids=2-4|9")
+    assert sel.world == "train" and sel.tags == ("demo", "night") and sel.split == "val"
+    assert sel.status == ("complete",) and sel.ids == (2, 3, 4, 9)
+    assert parse_selector(None).status == ("complete", "interrupted")
+    for bad, words in [("colour=blue", "colour=blue"), ("ids=a-b", "ids"), ("world", "key=value")]:
+        with pytest.raises(SelectorError, match=words):
+            parse_selector(bad)
+
+
+def test_load_selected_episodes_with_their_features(tmp_path: Path) -> None:
+    db = tmp_path / "d.db"
+    _record(db, write_world(tmp_path))
+    engine = make_engine(db)
+    demos = load_episodes(engine, parse_selector("tag=demo"))
+    assert [e.episode_id for e in demos] == [1, 2]
+    assert demos[0].features.shape == (40, 100) and demos[0].commands.shape == (40,)
+    assert set(np.unique(demos[0].commands)) <= {-20.0, 0.0, 30.0}
+    assert [e.episode_id for e in load_episodes(engine, parse_selector("ids=3"))] == [3]
+    assert load_episodes(engine, parse_selector("world=elsewhere")) == []
+
+
+def test_split_is_by_whole_episodes() -> None:
+    eps = [EpisodeData(episode_id=i, features=np.zeros((5, 100), np.float32),
+                       commands=np.zeros(5, np.float32), frame_index=np.arange(5))
+           for i in range(10)]
+    train, val = split_episodes(eps, val_fraction=0.2, seed=3)
+    assert len(val) == 2 and len(train) == 8
+    assert {e.episode_id for e in train}.isdisjoint({e.episode_id for e in val})
+    assert split_episodes(eps[:1], val_fraction=0.2, seed=0) == (eps[:1], [])
