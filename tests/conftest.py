@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -13,6 +12,7 @@ from pathlib import Path
 import pytest
 
 import rdlnav  # noqa: F401  (chooses the GL backend before mujoco is imported)
+from rdlnav._net import free_port
 
 TINY_WORLD = """
 name = "tiny"
@@ -48,12 +48,6 @@ def tiny_world(tiny_world_path: Path):  # noqa: ANN201
     from rdlnav.world import load_world
 
     return load_world(tiny_world_path)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def get_json(url: str, method: str = "GET", body: dict | None = None) -> dict:

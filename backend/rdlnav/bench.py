@@ -95,14 +95,6 @@ def _recorder_figures(world_name: str, frames: int) -> dict:
     return {"recorder_frames_per_s": ours, "raw_insert_rows_per_s": raw}
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 async def _key_latencies(url: str, trials: int) -> list[float]:
     """Key-down sent -> first state message showing the robot turning, in milliseconds."""
     import websockets
@@ -136,7 +128,9 @@ def _teleop_figures(world_name: str, trials: int) -> dict:
     import sys
     import urllib.request
 
-    port = _free_port()
+    from rdlnav._net import free_port
+
+    port = free_port()
     with tempfile.TemporaryDirectory() as tmp:
         proc = subprocess.Popen(
             [

@@ -37,9 +37,15 @@ def test_load_selected_episodes_with_their_features(tmp_path: Path) -> None:
 
 
 def test_split_is_by_whole_episodes() -> None:
-    eps = [EpisodeData(episode_id=i, features=np.zeros((5, 100), np.float32),
-                       commands=np.zeros(5, np.float32), frame_index=np.arange(5))
-           for i in range(10)]
+    eps = [
+        EpisodeData(
+            episode_id=i,
+            features=np.zeros((5, 100), np.float32),
+            commands=np.zeros(5, np.float32),
+            frame_index=np.arange(5),
+        )
+        for i in range(10)
+    ]
     train, val = split_episodes(eps, val_fraction=0.2, seed=3)
     assert len(val) == 2 and len(train) == 8
     assert {e.episode_id for e in train}.isdisjoint({e.episode_id for e in val})

@@ -14,6 +14,7 @@ from fastapi import FastAPI, WebSocket
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
+from rdlnav._net import free_port
 from rdlnav.api import jobs, routes, viser_proxy
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
@@ -39,14 +40,6 @@ class AppCfg:
     live: LiveCfg | None = None
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def create_app(cfg: AppCfg) -> FastAPI:
     """The web app; nothing starts until the lifespan runs."""
 
@@ -64,7 +57,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
             log.warning("jobs left running by a stopped server marked interrupted: %s", stale)
         executor = LocalExecutor(engine, db_url=str(engine.url), models_dir=models_dir)
         executor.start()
-        viser_port = cfg.viser_port or _free_port()
+        viser_port = cfg.viser_port or free_port()
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL
             server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
         live = LiveSession(

@@ -2,15 +2,8 @@
 
 from rdlnav.live import commands
 from rdlnav.live.keyboard import KeyboardController
-from rdlnav.live.session import (
-    DRIVERS,
-    CameraFrame,
-    LiveCfg,
-    LiveSession,
-    RobotPoses,
-    SessionError,
-    depth_colormap,
-)
+from rdlnav.live.session import DRIVERS, LiveCfg, LiveSession, SessionError
+from rdlnav.live.snapshots import CameraFrame, RobotPoses, depth_colormap
 
 __all__ = [
     "DRIVERS",

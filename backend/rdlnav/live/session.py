@@ -36,6 +36,7 @@ from rdlnav.data import Episode, Frame, Recorder
 from rdlnav.learning import LearnedController, ModelError, load_controller
 from rdlnav.live import commands as cmd
 from rdlnav.live.keyboard import KeyboardController
+from rdlnav.live.snapshots import CameraFrame, RobotPoses, depth_colormap, jpeg
 from rdlnav.settings import get_settings
 from rdlnav.sim import FailureCounts, Observation, SimCfg, Simulation
 from rdlnav.world import BuiltWorld, WorldFileError, load_world
@@ -63,39 +64,6 @@ class LiveCfg:
     trail_max: int = 4000
     sim: SimCfg = SimCfg()
     ready_timeout_s: float = 120.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class CameraFrame:
-    """The latest camera images for display, JPEG-encoded, with the detected guideline cells."""
-
-    version: int
-    rgb_jpeg: bytes
-    depth_jpeg: bytes
-    guide_cells: list[list[bool]]
-
-
-@dataclass(frozen=True, kw_only=True)
-class RobotPoses:
-    """World poses of the robot's bodies (position, wxyz quaternion) and the trail so far."""
-
-    version: int
-    world_version: int
-    bodies: dict[str, tuple[tuple[float, float, float], tuple[float, float, float, float]]]
-    trail: tuple[tuple[float, float, float], ...]
-
-
-def _jpeg(image: np.ndarray) -> bytes:
-    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 85])
-    if not ok:
-        raise RuntimeError("JPEG encoding failed")
-    return buf.tobytes()
-
-
-def depth_colormap(depth_m: np.ndarray, max_m: float) -> np.ndarray:
-    """A BGR colour image of a depth map (near: red, far: blue), for display only."""
-    scaled = np.clip(1.0 - np.nan_to_num(depth_m, nan=max_m) / max_m, 0.0, 1.0)
-    return cv2.applyColorMap((scaled * 255).astype(np.uint8), cv2.COLORMAP_JET)
 
 
 class LiveSession:
@@ -427,8 +395,8 @@ class LiveSession:
         bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
         self.frame = CameraFrame(
             version=version,
-            rgb_jpeg=_jpeg(bgr),
-            depth_jpeg=_jpeg(depth_colormap(depth, self.cfg.sim.perception.depth_max_m)),
+            rgb_jpeg=jpeg(bgr),
+            depth_jpeg=jpeg(depth_colormap(depth, self.cfg.sim.perception.depth_max_m)),
             guide_cells=cells.tolist(),
         )
 
