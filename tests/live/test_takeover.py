@@ -47,3 +47,25 @@ def test_takeover_is_recorded_as_an_intervention_episode(tmp_path: Path) -> None
         commands = s.exec(select(Frame.command).where(Frame.episode_id == ep.id)).all()
     assert ep.status == "complete" and ep.tags == ["intervention", f"model:{model.id}"]
     assert 2 <= len(commands) <= 5 and set(commands) == {30.0}
+
+
+def test_silent_tab_ends_a_takeover_but_the_model_drives_on(tmp_path: Path) -> None:
+    world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
+    _record(db, world)
+    engine = make_engine(db)
+    model = train(TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=3)),
+                  engine=engine, models_dir=models)
+    live = LiveSession(LiveCfg(world=str(world)), engine=engine, models_dir=models)
+    live.start()
+    try:
+        live.call(cmd.SetDriver(driver=f"model:{model.id}"))
+        live.call(cmd.Key(key="left", down=True))
+        time.sleep(0.5)
+        assert live.state["takeover"]
+        live.call(cmd.DeadMan())
+        time.sleep(0.5)
+        s = live.state
+    finally:
+        live.stop()
+    assert s["keys"] == [] and not s["takeover"] and s["driving"]
+    assert s["driver"] == f"model:{model.id}"

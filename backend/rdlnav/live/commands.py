@@ -79,7 +79,7 @@ class SwitchWorld(_Base):
 
 @dataclass(kw_only=True)
 class DeadMan(_Base):
-    """The driving tab went away or silent: stop keyboard driving."""
+    """The driving tab went away or silent: release its keys and stop keyboard driving."""
 
 
 Command = (

@@ -266,8 +266,10 @@ class LiveSession:
                 self._load(c.world)
                 return self.world.spec.name
             case cmd.DeadMan():
+                # The tab's keys are released whoever drives (a takeover ends and the model
+                # resumes); only keyboard driving stops.
+                self.keyboard.release_all()
                 if self.driver_name == "keyboard":
-                    self.keyboard.release_all()
                     self.running = False
             case _:
                 raise SessionError(f"unknown command {c!r}")
