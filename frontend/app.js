@@ -143,7 +143,8 @@ function onState(s) {
   rec.textContent = s.recording === null ? "Start recording (Enter)" : `Stop recording episode ${s.recording} (Enter)`;
   rec.classList.toggle("recording", s.recording !== null);
   if ($("world").value !== s.world && document.activeElement !== $("world")) $("world").value = s.world;
-  if (s.recording !== lastRecording) { lastRecording = s.recording; loadEpisodes(); }
+  const recKey = `${s.recording}/${s.intervention}`;
+  if (recKey !== lastRecording) { lastRecording = recKey; loadEpisodes(); }
   paintKeys();
 }
 
@@ -214,10 +215,16 @@ async function loadWorlds() {
 
 async function post(path, body) {
   const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
-  if (!res.ok) say((await res.json()).detail || res.statusText);
+  if (!res.ok) { say((await res.json()).detail || res.statusText); return false; }
+  return true;
 }
 
-$("world").addEventListener("change", (e) => { say(`loading world ${e.target.value}…`); post("/api/world", { world: e.target.value }).then(() => e.target.blur()); });
+$("world").addEventListener("change", async (e) => {
+  const name = e.target.value;
+  say(`loading world ${name}…`);
+  if (await post("/api/world", { world: name })) say(`world ${name} loaded`);
+  e.target.blur();
+});
 for (const b of document.querySelectorAll("#drivers button[data-driver]")) b.addEventListener("click", () => { post("/api/drive", { driver: b.dataset.driver }); b.blur(); });
 $("drive-model").addEventListener("click", () => {
   const id = $("model-select").value;
