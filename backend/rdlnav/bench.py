@@ -238,4 +238,22 @@ def run_benchmarks(
         f"  recorder frames/s          {rec['recorder_frames_per_s']:8.1f}   "
         f"raw SQLite inserts of encoded rows/s {rec['raw_insert_rows_per_s']:.0f}"
     )
+    print(
+        f"  teleop key-to-motion ms    p50 {tele['key_to_motion_ms_p50']:.0f}, "
+        f"p95 {tele['key_to_motion_ms_p95']:.0f}   (goal p95 < {KEY_LATENCY_GOAL_MS} ms; "
+        f"includes the 30 Hz state stream)"
+    )
+    print(
+        f"  viewer pose updates/s      {tele['viewer_pose_updates_per_s']:8.1f}   "
+        f"(goal >= {POSE_HZ_GOAL}); live sim {tele['live_real_time_factor']}x real time"
+    )
+    if learn:
+        print(
+            f"  autoencoder + RDL training {learn['ae_plus_rdl_train_s']:8.1f} s on "
+            f"{learn['train_frames']} frames (goal < {TRAIN_GOAL_S} s)"
+        )
+        print(
+            f"  inference per control step {learn['inference_ms_per_step']:8.3f} ms "
+            f"(goal < {INFER_GOAL_MS} ms)"
+        )
     return 0

@@ -15,7 +15,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 from rdlnav._net import free_port
-from rdlnav.api import jobs, routes, viser_proxy
+from rdlnav.api import jobs, labeler, routes, viser_proxy
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
@@ -90,6 +90,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
     )
     app.include_router(routes.router)
     app.include_router(jobs.router)
+    app.include_router(labeler.router)
     app.include_router(viser_proxy.router)
 
     @app.websocket("/ws")

@@ -13,6 +13,7 @@ from rdlnav.data.tables import (
     JobEvent,
     JobPublic,
     JobStatus,
+    LabelEdit,
 )
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "JobEvent",
     "JobPublic",
     "JobStatus",
+    "LabelEdit",
     "Recorder",
     "RecorderCfg",
     "RecorderError",

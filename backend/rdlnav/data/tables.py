@@ -18,6 +18,7 @@ __all__ = [
     "JobEvent",
     "JobPublic",
     "JobStatus",
+    "LabelEdit",
 ]
 
 EpisodeStatus = Literal["recording", "complete", "interrupted"]
@@ -158,3 +159,24 @@ class JobEvent(SQLModel, table=True):
     job_id: int = Field(foreign_key="job.id", index=True)
     t: float
     data: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+
+
+class LabelEdit(SQLModel, table=True):
+    """One non-destructive edit of an episode's labels; recorded frames never change.
+
+    kind: "command" (value: the new command for frames start..end), "exclude" / "include"
+    (frames start..end left out of / put back into training), "trim" (value: {"start", "end"},
+    the frames kept), "tag" (value: a segment tag for start..end). Undo sets `undone_at`; a new
+    edit after an undo drops the undone ones (`dropped`), as in any editor.
+    """
+
+    id: int | None = Field(default=None, primary_key=True)
+    episode_id: int = Field(foreign_key="episode.id", index=True)
+    kind: str
+    start: int
+    end: int
+    value: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+    author: str | None = None
+    created_at: datetime = Field(default_factory=_now)
+    undone_at: datetime | None = None
+    dropped: bool = False

@@ -10,6 +10,7 @@ from sqlalchemy import Engine
 from sqlmodel import Session, select
 
 from rdlnav.data import Episode, Frame
+from rdlnav.data.labels import effective
 
 __all__ = [
     "DatasetError",
@@ -110,18 +111,11 @@ def effective_labels(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(frame indices, commands, included) of an episode, as training must see them.
 
-    Today the effective label is the recorded command and every frame is included; the labeler
-    layers its non-destructive edits (relabelled ranges, excluded frames, trims) on top of this
-    one function, so that training code never changes.
+    The labeler's non-destructive edits (relabelled ranges, excluded frames, trims) are applied
+    here, in one place (data.labels.effective), so training code never deals with them.
     """
-    rows = session.exec(
-        select(Frame.index, Frame.command)
-        .where(Frame.episode_id == episode_id)
-        .order_by(Frame.index)
-    ).all()
-    index = np.array([r[0] for r in rows], dtype=np.int64)
-    commands = np.array([r[1] for r in rows], dtype=np.float32)
-    return index, commands, np.ones(len(rows), dtype=bool)
+    labels = effective(session, episode_id)
+    return labels.index, labels.command, labels.included
 
 
 def _matches(ep: Episode, sel: EpisodeSelector) -> bool:

@@ -1,0 +1,260 @@
+"""The labeler's API: episode table and bulk actions, tracks, frame images, label edits."""
+
+from __future__ import annotations
+
+from collections import Counter
+from datetime import UTC, datetime
+from typing import Any, Literal
+
+import cv2
+import numpy as np
+from fastapi import APIRouter, HTTPException, Response
+from pydantic import BaseModel, ConfigDict, Field
+from sqlmodel import Session, select
+
+from rdlnav.api.deps import DbDep
+from rdlnav.control import COMMANDS
+from rdlnav.data import Episode, Frame, LabelEdit
+from rdlnav.data.labels import EditError, add_edit, effective, redo, undo
+from rdlnav.live.snapshots import depth_colormap
+from rdlnav.sim import FAILURE_KEYS
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api/episodes")
+
+
+class BulkRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    ids: list[int] = Field(min_length=1, max_length=10_000)
+    action: Literal["tag", "untag", "split", "delete", "restore"]
+    value: str | None = Field(default=None, max_length=64)
+
+
+class EditRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["command", "exclude", "include", "trim", "tag"]
+    start: int = Field(ge=0)
+    end: int = Field(ge=0)
+    command: float | None = None
+    tag: str | None = Field(default=None, max_length=64)
+    author: str | None = Field(default=None, max_length=100)
+
+
+def _episode(db: Session, episode_id: int) -> Episode:
+    ep = db.get(Episode, episode_id)
+    if ep is None:
+        raise HTTPException(404, f"no episode {episode_id}")
+    return ep
+
+
+@router.get("/table")
+def table(
+    db: DbDep,
+    world: str | None = None,
+    status: str | None = None,
+    tag: str | None = None,
+    split: str | None = None,
+    deleted: bool = False,
+    sort: Literal["id", "-id", "frames", "-frames", "world", "started_at", "-started_at"] = "-id",
+) -> list[dict[str, Any]]:
+    """Episodes with failure counts and a command histogram, filtered and sorted."""
+    eps = db.exec(select(Episode)).all()
+    rows = []
+    for ep in eps:
+        if (
+            (ep.deleted_at is not None) != deleted
+            or (world and ep.world != world)
+            or (status and ep.status != status)
+            or (split and ep.split != split)
+            or (tag and tag not in (ep.tags or []))
+        ):
+            continue
+        flags = db.exec(
+            select(*(getattr(Frame, k) for k in FAILURE_KEYS), Frame.command).where(
+                Frame.episode_id == ep.id
+            )
+        ).all()
+        counts = {k: int(sum(r[i] for r in flags)) for i, k in enumerate(FAILURE_KEYS)}
+        hist = Counter(float(r[-1]) for r in flags)
+        duration = (ep.ended_at - ep.started_at).total_seconds() if ep.ended_at else None
+        rows.append(
+            {
+                "id": ep.id,
+                "world": ep.world,
+                "driver": ep.driver,
+                "operator": ep.operator,
+                "started_at": ep.started_at.isoformat(),
+                "duration_s": duration,
+                "frames": ep.frames,
+                "status": ep.status,
+                "tags": ep.tags,
+                "split": ep.split,
+                "deleted": ep.deleted_at is not None,
+                "failures": counts,
+                "commands": {str(int(c)): hist.get(c, 0) for c in COMMANDS.values},
+            }
+        )
+    key, reverse = sort.lstrip("-"), sort.startswith("-")
+    return sorted(rows, key=lambda r: (r[key] is None, r[key]), reverse=reverse)
+
+
+@router.post("/bulk")
+def bulk(body: BulkRequest, db: DbDep) -> dict[str, Any]:
+    """Tag, untag, set the split of, soft-delete or restore many episodes at once."""
+    if body.action in ("tag", "untag", "split") and not body.value:
+        raise HTTPException(422, f"value: {body.action} needs a value")
+    if body.action == "split" and body.value not in ("train", "val", "test", "none"):
+        raise HTTPException(422, "value: split must be train, val, test or none")
+    changed = []
+    for episode_id in body.ids:
+        ep = _episode(db, episode_id)
+        if body.action == "tag" and body.value not in ep.tags:
+            ep.tags = [*ep.tags, body.value]
+        elif body.action == "untag":
+            ep.tags = [t for t in ep.tags if t != body.value]
+        elif body.action == "split":
+            ep.split = None if body.value == "none" else body.value
+        elif body.action == "delete":
+            ep.deleted_at = ep.deleted_at or datetime.now(UTC)
+        elif body.action == "restore":
+            ep.deleted_at = None
+        db.add(ep)
+        changed.append(episode_id)
+    db.commit()
+    return {"changed": changed}
+
+
+@router.get("/{episode_id}/tracks")
+def tracks(episode_id: int, db: DbDep) -> dict[str, Any]:
+    """Every per-frame track of an episode in one response (for the whole timeline)."""
+    _episode(db, episode_id)
+    cols = (
+        Frame.index,
+        Frame.t,
+        Frame.command,
+        Frame.applied,
+        Frame.x,
+        Frame.y,
+        Frame.yaw_deg,
+        Frame.roll_deg,
+        Frame.pitch_deg,
+        Frame.wall_distance_m,
+        Frame.route_s,
+        Frame.reset,
+        *(getattr(Frame, k) for k in FAILURE_KEYS),
+    )
+    rows = db.exec(select(*cols).where(Frame.episode_id == episode_id).order_by(Frame.index)).all()
+    names = [
+        "index",
+        "t",
+        "recorded",
+        "applied",
+        "x",
+        "y",
+        "yaw_deg",
+        "roll_deg",
+        "pitch_deg",
+        "wall_distance_m",
+        "route_s",
+        "reset",
+        *FAILURE_KEYS,
+    ]
+    out: dict[str, Any] = {n: [r[i] for r in rows] for i, n in enumerate(names)}
+    labels = effective(db, episode_id)
+    out["command"] = labels.command.tolist()
+    out["included"] = labels.included.tolist()
+    out["segment_tags"] = labels.tags
+    return out
+
+
+@router.get("/{episode_id}/frames/{index}/{image}")
+def frame_image(
+    episode_id: int, index: int, db: DbDep, image: Literal["rgb.jpg", "depth.png", "depth.jpg"]
+) -> Response:
+    """A frame's colour image, its lossless depth (16-bit PNG, mm) or a colour-mapped depth."""
+    ep = _episode(db, episode_id)
+    frame = db.exec(
+        select(Frame.color, Frame.depth_png).where(
+            Frame.episode_id == episode_id, Frame.index == index
+        )
+    ).first()
+    if frame is None:
+        raise HTTPException(404, f"episode {episode_id} has no frame {index}")
+    color, depth = frame
+    if image == "rgb.jpg":
+        kind = "image/jpeg" if ep.color_format == "jpeg" else "image/png"
+        return Response(color, media_type=kind, headers={"Cache-Control": "max-age=3600"})
+    if image == "depth.png":
+        return Response(depth, media_type="image/png")
+    mm = cv2.imdecode(np.frombuffer(depth, np.uint8), cv2.IMREAD_UNCHANGED)
+    ok, buf = cv2.imencode(".jpg", depth_colormap(mm / 1000.0, 6.0))
+    return Response(
+        buf.tobytes(), media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"}
+    )
+
+
+def _edit_public(e: LabelEdit) -> dict[str, Any]:
+    return {
+        "id": e.id,
+        "kind": e.kind,
+        "start": e.start,
+        "end": e.end,
+        "value": e.value,
+        "author": e.author,
+        "created_at": e.created_at.isoformat(),
+        "undone": e.undone_at is not None,
+        "dropped": e.dropped,
+    }
+
+
+@router.get("/{episode_id}/edits")
+def list_edits(episode_id: int, db: DbDep) -> list[dict[str, Any]]:
+    _episode(db, episode_id)
+    rows = db.exec(
+        select(LabelEdit).where(LabelEdit.episode_id == episode_id).order_by(LabelEdit.id)
+    ).all()
+    return [_edit_public(e) for e in rows]
+
+
+@router.post("/{episode_id}/edits", status_code=201)
+def create_edit(episode_id: int, body: EditRequest, db: DbDep) -> dict[str, Any]:
+    ep = _episode(db, episode_id)
+    value: dict[str, Any] = {}
+    if body.kind == "command":
+        value = {"command": body.command}
+    elif body.kind == "tag":
+        value = {"tag": body.tag}
+    try:
+        edit = add_edit(
+            db,
+            episode_id=episode_id,
+            kind=body.kind,
+            start=body.start,
+            end=body.end,
+            value=value,
+            author=body.author,
+            frames=ep.frames,
+            commands=COMMANDS.values,
+        )
+    except EditError as e:
+        raise HTTPException(422, str(e)) from None
+    return _edit_public(edit)
+
+
+@router.post("/{episode_id}/undo")
+def undo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
+    _episode(db, episode_id)
+    edit = undo(db, episode_id)
+    if edit is None:
+        raise HTTPException(409, "nothing to undo")
+    return _edit_public(edit)
+
+
+@router.post("/{episode_id}/redo")
+def redo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
+    _episode(db, episode_id)
+    edit = redo(db, episode_id)
+    if edit is None:
+        raise HTTPException(409, "nothing to redo")
+    return _edit_public(edit)
