@@ -210,6 +210,32 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rdlnav.data import make_engine
+    from rdlnav.data.export import export_episodes
+    from rdlnav.learning import parse_selector
+    from rdlnav.learning.dataset import select_episode_ids
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+    engine = make_engine(args.db or settings.database_url or settings.default_db_path)
+    ids = select_episode_ids(engine, parse_selector(args.episodes))
+    try:
+        result = export_episodes(engine, episode_ids=ids, fmt=args.format, out=Path(args.out))
+    except FileExistsError as e:
+        print(f"rdlnav: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(
+        f"exported {result.episodes} episodes, {result.frames} frames ({result.format}) "
+        f"to {result.path}"
+    )
+    if args.json:
+        print(json.dumps(vars(result)))
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from rdlnav.bench import run_benchmarks
 
@@ -316,6 +342,12 @@ def _parser() -> argparse.ArgumentParser:
         help="how the model's output becomes a command when it drives",
     )
     tr.add_argument("--json", action="store_true", help="last line of stdout is JSON")
+    ex = sub.add_parser("export", help="export episodes with their effective labels")
+    ex.add_argument("--format", choices=("lerobot", "hdf5"), required=True)
+    ex.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    ex.add_argument("--episodes", default=None, help="episode selector (default all)")
+    ex.add_argument("--out", required=True, help="an empty or new folder")
+    ex.add_argument("--json", action="store_true", help="last line of stdout is JSON")
     bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
     bench.add_argument("--world", default="train")
     bench.add_argument("--steps", type=_positive_int, default=150)
@@ -352,6 +384,8 @@ def main(argv: list[str] | None = None) -> int:
             return _serve(args)
         if args.command == "train":
             return _train(args)
+        if args.command == "export":
+            return _export(args)
         return _bench(args)
     except WorldFileError as e:
         print(f"rdlnav: error: {e}", file=sys.stderr)

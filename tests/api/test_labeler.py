@@ -30,12 +30,15 @@ def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, P
     client, db = lab
     before = client.get("/api/episodes/1/tracks").json()
     assert before["command"] == before["recorded"] and all(before["included"])
-    r = client.post("/api/episodes/1/edits", json={"kind": "command", "start": 5, "end": 9,
-                                                    "command": 30, "author": "ana"})
+    r = client.post(
+        "/api/episodes/1/edits",
+        json={"kind": "command", "start": 5, "end": 9, "command": 30, "author": "ana"},
+    )
     assert r.status_code == 201 and r.json()["author"] == "ana"
     client.post("/api/episodes/1/edits", json={"kind": "exclude", "start": 20, "end": 24})
-    client.post("/api/episodes/1/edits", json={"kind": "tag", "start": 5, "end": 9,
-                                               "tag": "late turn"})
+    client.post(
+        "/api/episodes/1/edits", json={"kind": "tag", "start": 5, "end": 9, "tag": "late turn"}
+    )
     t = client.get("/api/episodes/1/tracks").json()
     assert t["command"][5:10] == [30.0] * 5 and t["recorded"] == before["recorded"]
     assert not any(t["included"][20:25]) and sum(t["included"]) == 35
@@ -61,14 +64,20 @@ def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, P
 
 def test_bad_edits_name_the_field(lab: tuple[TestClient, Path]) -> None:
     client, _ = lab
-    r = client.post("/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 99,
-                                                    "command": 30})
+    r = client.post(
+        "/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 99, "command": 30}
+    )
     assert r.status_code == 422 and "start, end" in r.text
-    r = client.post("/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 3,
-                                                    "command": 12})
+    r = client.post(
+        "/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 3, "command": 12}
+    )
     assert r.status_code == 422 and "value.command" in r.text
-    assert client.post("/api/episodes/9/edits", json={"kind": "exclude", "start": 0,
-                                                      "end": 1}).status_code == 404
+    assert (
+        client.post(
+            "/api/episodes/9/edits", json={"kind": "exclude", "start": 0, "end": 1}
+        ).status_code
+        == 404
+    )
     assert client.post("/api/episodes/1/undo").status_code == 409
 
 

@@ -13,11 +13,19 @@ from rdlnav.jobs import mark_interrupted_jobs
 def test_running_jobs_are_marked_interrupted_after_a_restart(tmp_path: Path) -> None:
     engine = make_engine(tmp_path / "j.db")
     with Session(engine) as s:
-        s.add_all([Job(kind="train", status="running"), Job(kind="train", status="queued"),
-                   Job(kind="train", status="succeeded")])
+        s.add_all(
+            [
+                Job(kind="train", status="running"),
+                Job(kind="train", status="queued"),
+                Job(kind="train", status="succeeded"),
+            ]
+        )
         s.commit()
     assert sorted(mark_interrupted_jobs(engine)) == [1, 2]
     with Session(engine) as s:
-        assert [s.get(Job, i).status for i in (1, 2, 3)] == ["interrupted", "interrupted",
-                                                              "succeeded"]
+        assert [s.get(Job, i).status for i in (1, 2, 3)] == [
+            "interrupted",
+            "interrupted",
+            "succeeded",
+        ]
         assert "server stopped" in s.get(Job, 1).error

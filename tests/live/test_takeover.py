@@ -53,8 +53,11 @@ def test_silent_tab_ends_a_takeover_but_the_model_drives_on(tmp_path: Path) -> N
     world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
     _record(db, world)
     engine = make_engine(db)
-    model = train(TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=3)),
-                  engine=engine, models_dir=models)
+    model = train(
+        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=3)),
+        engine=engine,
+        models_dir=models,
+    )
     live = LiveSession(LiveCfg(world=str(world)), engine=engine, models_dir=models)
     live.start()
     try:

@@ -20,6 +20,7 @@ __all__ = [
     "effective_labels",
     "load_episodes",
     "parse_selector",
+    "select_episode_ids",
     "split_episodes",
 ]
 
@@ -130,6 +131,17 @@ def _matches(ep: Episode, sel: EpisodeSelector) -> bool:
     if sel.ids and ep.id not in sel.ids:
         return False
     return all(t in (ep.tags or []) for t in sel.tags)
+
+
+def select_episode_ids(engine: Engine, selector: EpisodeSelector) -> list[int]:
+    """Ids of the episodes (not deleted) that the selector picks, in order."""
+    with Session(engine) as session:
+        eps = session.exec(
+            select(Episode)
+            .where(Episode.deleted_at.is_(None))  # type: ignore[union-attr]
+            .order_by(Episode.id)
+        ).all()
+        return [ep.id for ep in eps if _matches(ep, selector)]
 
 
 def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData]:
