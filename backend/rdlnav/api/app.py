@@ -101,6 +101,10 @@ def create_app(cfg: AppCfg) -> FastAPI:
     def index() -> FileResponse:
         return FileResponse(FRONTEND / "index.html")
 
+    @app.get("/label", include_in_schema=False)
+    def label_page() -> FileResponse:
+        return FileResponse(FRONTEND / "label.html")
+
     @app.get("/train", include_in_schema=False)
     def train_page() -> FileResponse:
         return FileResponse(FRONTEND / "train.html")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections import Counter
 from datetime import UTC, datetime
+from functools import lru_cache
+from types import SimpleNamespace
 from typing import Any, Literal
 
 import cv2
@@ -13,11 +15,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import Session, select
 
 from rdlnav.api.deps import DbDep
-from rdlnav.control import COMMANDS
+from rdlnav.control import COMMANDS, ExpertController
 from rdlnav.data import Episode, Frame, LabelEdit
 from rdlnav.data.labels import EditError, add_edit, effective, redo, undo
 from rdlnav.live.snapshots import depth_colormap
 from rdlnav.sim import FAILURE_KEYS
+from rdlnav.world import list_worlds, load_world
 
 __all__ = ["router"]
 
@@ -206,6 +209,35 @@ def _edit_public(e: LabelEdit) -> dict[str, Any]:
         "undone": e.undone_at is not None,
         "dropped": e.dropped,
     }
+
+
+@lru_cache(maxsize=4)
+def _world(name: str):  # noqa: ANN202 (BuiltWorld)
+    if name not in list_worlds():
+        raise HTTPException(404, f"world {name!r} is not a world file in worlds/")
+    return load_world(name)
+
+
+@router.get("/{episode_id}/expert")
+def expert_track(episode_id: int, db: DbDep) -> dict[str, Any]:
+    """The privileged expert's command for every frame, from the recorded poses."""
+    ep = _episode(db, episode_id)
+    world = _world(ep.world)
+    expert = ExpertController(world)
+    rows = db.exec(
+        select(Frame.x, Frame.y, Frame.yaw_deg, Frame.route_s, Frame.wall_distance_m)
+        .where(Frame.episode_id == episode_id)
+        .order_by(Frame.index)
+    ).all()
+    commands = [
+        expert.clean_command(
+            SimpleNamespace(  # type: ignore[arg-type]
+                pose=SimpleNamespace(x=x, y=y, yaw_deg=yaw), route_s=s, wall_distance_m=d
+            )
+        )
+        for x, y, yaw, s, d in rows
+    ]
+    return {"command": commands}
 
 
 @router.get("/{episode_id}/edits")

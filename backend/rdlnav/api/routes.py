@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import asyncio
-from typing import Any
+from datetime import UTC, datetime
+from typing import Any, Literal
 
 from fastapi import APIRouter, HTTPException, Request
+from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
 from rdlnav.api.deps import DbDep, LiveDep
@@ -21,9 +23,13 @@ from rdlnav.api.schemas import (
     WorldRequest,
 )
 from rdlnav.data import Episode
+from rdlnav.data.export import export_episodes
+from rdlnav.learning import parse_selector
+from rdlnav.learning.dataset import SelectorError, select_episode_ids
 from rdlnav.live import DRIVERS, LiveSession, SessionError
 from rdlnav.live import commands as cmd
-from rdlnav.world import WorldFileError, list_worlds
+from rdlnav.settings import get_settings
+from rdlnav.world import WorldFileError, list_worlds, load_world
 
 __all__ = ["router", "run_command"]
 
@@ -122,3 +128,39 @@ def metrics(request: Request, live: LiveDep) -> dict[str, float | int | None]:
         "tick_overruns": live.tick_overruns,
         "tabs": len(request.app.state.hub.clients),
     }
+
+
+@router.get("/worlds/{name}/geometry")
+def world_geometry(name: str) -> dict[str, Any]:
+    """Route, pits, holes and extent of a world, for top-down maps."""
+    if name not in list_worlds():
+        raise HTTPException(404, f"world {name!r} is not a world file in worlds/")
+    world = load_world(name)
+    t = world.spec.terrain
+    return {
+        "route": world.route.vertices.round(3).tolist(),
+        "extent": world.terrain.extent,
+        "pits": [p.model_dump() for p in t.pits],
+        "holes": [h.model_dump() for h in t.holes],
+    }
+
+
+class ExportRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    format: Literal["lerobot", "hdf5"]
+    ids: list[int] | None = Field(default=None, max_length=100_000)
+    episodes: str | None = Field(default=None, max_length=500, description="a selector")
+
+
+@router.post("/export")
+def export(body: ExportRequest, request: Request) -> dict[str, Any]:
+    """Export episodes (ids, or a selector; default all) into datasets/exports/."""
+    engine = request.app.state.engine
+    try:
+        ids = body.ids if body.ids else select_episode_ids(engine, parse_selector(body.episodes))
+    except SelectorError as e:
+        raise HTTPException(422, f"episodes: {e}") from None
+    stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
+    out = get_settings().datasets_dir / "exports" / f"{body.format}-{stamp}"
+    result = export_episodes(engine, episode_ids=ids, fmt=body.format, out=out)
+    return vars(result)

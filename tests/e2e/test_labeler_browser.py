@@ -1,0 +1,54 @@
+"""The labeler in a real headless Chromium: relabel a range with the keyboard, undo, exclude."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from tests.conftest import get_json, start_server, write_world
+from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.jobs.test_jobs_api import _record
+
+
+def test_relabel_a_range_with_the_keyboard(tmp_path: Path) -> None:
+    db, world = tmp_path / "lab.db", write_world(tmp_path)
+    _record(db, world)
+    proc, base = start_server(db=db, world=world)
+    try:
+        recorded = get_json(f"{base}/api/episodes/1/tracks")["recorded"]
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1500, "height": 1000})
+            page.goto(f"{base}/label?episode=1")
+            page.wait_for_function(
+                "document.querySelector('#ep-title').textContent.startsWith('1 ')")
+            page.fill("#author", "tester")
+            page.click("#timeline", position={"x": 2, "y": 50})  # cursor to the first frame
+            for _ in range(3):
+                page.keyboard.press("ArrowRight")
+            for _ in range(4):
+                page.keyboard.press("Shift+ArrowRight")
+            page.wait_for_function("document.querySelector('#selection').textContent"
+                                   ".startsWith('selected 3–7')")
+            page.keyboard.press("1")  # +30 for frames 3..7
+            page.wait_for_function("document.querySelector('#message').textContent"
+                                   " === 'command 3–7'")
+            page.keyboard.press("x")  # exclude the same range
+            page.wait_for_function("document.querySelector('#message').textContent"
+                                   " === 'exclude 3–7'")
+            page.keyboard.press("Control+z")  # undo the exclusion
+            page.wait_for_function("document.querySelector('#message').textContent"
+                                   ".startsWith('undo: exclude')")
+            browser.close()
+        tracks = get_json(f"{base}/api/episodes/1/tracks")
+        edits = get_json(f"{base}/api/episodes/1/edits")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert tracks["command"][3:8] == [30.0] * 5
+    assert tracks["command"][:3] == recorded[:3] and tracks["command"][8:] == recorded[8:]
+    assert tracks["recorded"] == recorded, "the recording itself never changes"
+    assert all(tracks["included"])
+    assert [(e["kind"], e["undone"], e["author"]) for e in edits] == [
+        ("command", False, "tester"), ("exclude", True, "tester")]
