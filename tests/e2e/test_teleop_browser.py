@@ -49,8 +49,12 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, Path]) -> None:
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         page = browser.new_page(viewport={"width": 1400, "height": 850})
-        page.goto(base + "/")
+        page.goto(base + "/", wait_until="load")  # the page and its 3D view have loaded
         page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
+        # A CPU-only browser stalls for a moment while the 3D view compiles its shaders; a
+        # stall over a second trips the dead-man (rightly), so let it settle first.
+        page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=30_000)
+        page.wait_for_timeout(2000)
         page.keyboard.press("ArrowUp")  # no click first: keys work once the page has loaded
         page.wait_for_function("document.querySelector('#hud-driving').textContent === 'driving'")
         yaw0, hud0 = _yaw(base), _hud_yaw(page)

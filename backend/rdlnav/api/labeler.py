@@ -80,7 +80,7 @@ def table(
         ).all()
         counts = {k: int(sum(r[i] for r in flags)) for i, k in enumerate(FAILURE_KEYS)}
         hist = Counter(float(r[-1]) for r in flags)
-        duration = (ep.ended_at - ep.started_at).total_seconds() if ep.ended_at else None
+        duration = ep.frames * ep.control_period_s  # simulated time; collect runs faster
         rows.append(
             {
                 "id": ep.id,
