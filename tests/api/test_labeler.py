@@ -108,3 +108,19 @@ def test_frame_images(lab: tuple[TestClient, Path]) -> None:
     assert client.get("/api/episodes/1/frames/999/rgb.jpg").status_code == 404
     arr = np.frombuffer(client.get("/api/episodes/1/frames/3/depth.jpg").content, np.uint8)
     assert arr.size > 1000
+
+
+def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> None:
+    from rdlnav.learning import AutoencoderCfg, TrainCfg, train
+
+    client, db = lab
+    client.post("/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 9,
+                                               "command": -20})
+    client.post("/api/episodes/1/edits", json={"kind": "exclude", "start": 30, "end": 39})
+    rec = train(TrainCfg(controller="sdl", episodes="tag=demo",
+                         autoencoder=AutoencoderCfg(epochs=2)),
+                engine=make_engine(db), models_dir=db.parent / "m2")
+    m = rec.metrics
+    assert m["excluded_frames"] == 10 and m["train_frames"] + m["val_frames"] == 70
+    recorded = client.get("/api/episodes/1/tracks").json()["recorded"][:10]
+    assert m["relabelled_frames"] == sum(1 for c in recorded if c != -20)

@@ -102,6 +102,8 @@ class EpisodeData:
     features: np.ndarray  # (T, 100): the perception feature vector, as recorded
     commands: np.ndarray  # (T,) effective labels in degrees
     frame_index: np.ndarray  # (T,) recorded frame indices (gaps where frames were excluded)
+    relabelled: int = 0  # frames used whose label the labeler changed
+    excluded: int = 0  # frames the labeler left out
 
     def __len__(self) -> int:
         return len(self.commands)
@@ -156,7 +158,8 @@ def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData
         for ep in episodes:
             if not _matches(ep, selector):
                 continue
-            index, commands, included = effective_labels(session, ep.id)
+            labels = effective(session, ep.id)
+            index, commands, included = labels.index, labels.command, labels.included
             rows = session.exec(
                 select(Frame.index, Frame.grid, Frame.expert)
                 .where(Frame.episode_id == ep.id)
@@ -177,6 +180,8 @@ def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData
                     features=feats[included],
                     commands=commands[included],
                     frame_index=index[included],
+                    relabelled=int(np.sum(included & (labels.command != labels.recorded))),
+                    excluded=int(np.sum(~included)),
                 )
             )
     return out

@@ -335,7 +335,9 @@ def train(
             "train_frames": frames,
             "val_frames": sum(len(e) for e in val_eps),
             "log": f"{len(train_eps)} training and {len(val_eps)} validation episodes, "
-            f"{frames} training frames",
+            f"{frames} training frames; labeler: "
+            f"{sum(e.relabelled for e in episodes)} frames relabelled, "
+            f"{sum(e.excluded for e in episodes)} excluded",
         }
     )
 
@@ -420,6 +422,8 @@ def train(
         "val_frames": sum(len(e) for e in val_eps),
         "train_episodes": len(train_eps),
         "val_episodes": len(val_eps),
+        "relabelled_frames": sum(e.relabelled for e in episodes),
+        "excluded_frames": sum(e.excluded for e in episodes),
         "train_seconds": round(time.perf_counter() - t0, 2),
     }
     tensors = {f"head.{k}": v for k, v in net.state_dict().items()}
