@@ -141,6 +141,31 @@ function setCursor(i) {
   $("img-depth").src = `/api/episodes/${episode.id}/frames/${idx}/depth.jpg`;
   drawTimeline();
   drawMap();
+  loadGrid(idx);
+}
+
+function heat(canvasId, values, lo, hi) {
+  const c = $(canvasId), ctx = c.getContext("2d");
+  const cw = c.width / 8, ch = c.height / 6;
+  for (let r = 0; r < 6; r++) for (let col = 0; col < 8; col++) {
+    const v = Math.max(0, Math.min(1, (values[r * 8 + col] - lo) / (hi - lo || 1)));
+    ctx.fillStyle = `rgb(${Math.round(255 * (1 - v))}, ${Math.round(80 + 100 * (1 - Math.abs(v - 0.5) * 2))}, ${Math.round(255 * v)})`;
+    ctx.fillRect(col * cw, r * ch, cw - 1, ch - 1);
+  }
+}
+
+async function loadGrid(idx) {
+  const want = `${episode.id}/${idx}`;
+  loadGrid.want = want;
+  const g = await api(`/api/episodes/${episode.id}/grid/${idx}`);
+  if (loadGrid.want !== want) return;  // the cursor moved on
+  const means = g.grid.filter((_, i) => i % 2 === 0), vars = g.grid.filter((_, i) => i % 2 === 1);
+  heat("grid-mean", means, 0, 1);
+  heat("grid-var", vars, 0, Math.max(...vars, 1e-3));
+  if (g.reconstruction) {
+    heat("grid-recon", g.reconstruction.filter((_, i) => i % 2 === 0), 0, 1);
+    $("recon-label").textContent = `reconstruction by ${g.autoencoder}`;
+  }
 }
 
 function drawMap() {

@@ -124,3 +124,15 @@ def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> Non
     assert m["excluded_frames"] == 10 and m["train_frames"] + m["val_frames"] == 70
     recorded = client.get("/api/episodes/1/tracks").json()["recorded"][:10]
     assert m["relabelled_frames"] == sum(1 for c in recorded if c != -20)
+
+
+def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
+    from rdlnav.learning import AutoencoderCfg, TrainCfg, train
+
+    client, db = lab
+    g = client.get("/api/episodes/1/grid/0").json()
+    assert len(g["grid"]) == 96 and g["reconstruction"] is None
+    train(TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
+          engine=make_engine(db), models_dir=db.parent / "m")
+    g = client.get("/api/episodes/1/grid/0").json()
+    assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")

@@ -5,12 +5,14 @@ from __future__ import annotations
 from collections import Counter
 from datetime import UTC, datetime
 from functools import lru_cache
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Literal
 
 import cv2
 import numpy as np
-from fastapi import APIRouter, HTTPException, Response
+import torch
+from fastapi import APIRouter, HTTPException, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import Session, select
 
@@ -18,6 +20,8 @@ from rdlnav.api.deps import DbDep
 from rdlnav.control import COMMANDS, ExpertController
 from rdlnav.data import Episode, Frame, LabelEdit
 from rdlnav.data.labels import EditError, add_edit, effective, redo, undo
+from rdlnav.learning import Autoencoder, AutoencoderCfg, list_models
+from rdlnav.learning.registry import current_layout, load_tensors
 from rdlnav.live.snapshots import depth_colormap
 from rdlnav.sim import FAILURE_KEYS
 from rdlnav.world import list_worlds, load_world
@@ -195,6 +199,57 @@ def frame_image(
     return Response(
         buf.tobytes(), media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"}
     )
+
+
+@router.get("/{episode_id}/grid/{index}")
+def frame_grid(episode_id: int, index: int, db: DbDep, request: Request) -> dict[str, Any]:
+    """The frame's 96-value depth grid, and its reconstruction by the newest autoencoder."""
+    _episode(db, episode_id)
+    row = db.exec(
+        select(Frame.grid).where(Frame.episode_id == episode_id, Frame.index == index)
+    ).first()
+    if row is None:
+        raise HTTPException(404, f"episode {episode_id} has no frame {index}")
+    grid = np.frombuffer(row, "<f4").astype(np.float32)
+    out: dict[str, Any] = {"grid": grid.tolist(), "reconstruction": None, "autoencoder": None}
+    ae = _autoencoder(request.app.state.models_dir)
+    if ae is not None:
+        record, net, mean, std = ae
+        with torch.no_grad():
+            z = torch.from_numpy(((grid - mean) / std)[None])
+            recon = net(z)[0].numpy() * std + mean
+        out |= {"reconstruction": recon.tolist(), "autoencoder": record.id}
+    return out
+
+
+def _autoencoder(models_dir: Path):  # noqa: ANN202
+    """The newest autoencoder for the running feature layout, or None."""
+    layout = current_layout()["hash"]
+    for rec in list_models(models_dir, kind="autoencoder"):
+        if rec.layout.get("hash") != layout:
+            continue
+        key = (rec.id, rec.path)
+        if key not in _AE_CACHE:
+            net = Autoencoder(AutoencoderCfg(widths=tuple(rec.config["autoencoder"]["widths"])))
+            tensors = load_tensors(rec)
+            net.encoder.load_state_dict(
+                {k[8:]: v for k, v in tensors.items() if k.startswith("encoder.")}
+            )
+            net.decoder.load_state_dict(
+                {k[8:]: v for k, v in tensors.items() if k.startswith("decoder.")}
+            )
+            net.eval()
+            _AE_CACHE[key] = (
+                rec,
+                net,
+                np.array(rec.normalisation["grid_mean"], np.float32),
+                np.array(rec.normalisation["grid_std"], np.float32),
+            )
+        return _AE_CACHE[key]
+    return None
+
+
+_AE_CACHE: dict[tuple[str, str], Any] = {}
 
 
 def _edit_public(e: LabelEdit) -> dict[str, Any]:
