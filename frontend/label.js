@@ -279,6 +279,13 @@ $("compare").addEventListener("click", async () => {
   catch (err) { say(err.message); }
 });
 $("accept-expert").addEventListener("click", acceptExpert);
+$("replay").addEventListener("click", async () => {
+  try {
+    const r = await api(`/api/episodes/${episode.id}/replay`, "POST");
+    say(`replaying episode ${r.episode_id} (${Math.round(r.seconds)} s) in the 3D view of the drive page`);
+    window.open("/", "rdlnav-drive");
+  } catch (err) { say(err.message); }
+});
 for (const b of document.querySelectorAll("[data-bulk]")) b.addEventListener("click", () => bulk(b.dataset.bulk));
 $("export-lerobot").addEventListener("click", () => exportAs("lerobot"));
 $("export-hdf5").addEventListener("click", () => exportAs("hdf5"));

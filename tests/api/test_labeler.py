@@ -136,3 +136,19 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
           engine=make_engine(db), models_dir=db.parent / "m")
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
+
+
+def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, Path]) -> None:
+    import time
+
+    client, _ = lab
+    tracks = client.get("/api/episodes/1/tracks").json()
+    r = client.post("/api/episodes/1/replay")
+    assert r.status_code == 200 and r.json()["frames"] == 40
+    time.sleep(1.0)
+    s = client.get("/api/state").json()
+    assert not s["driving"]
+    dist = [((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
+            for x, y in zip(tracks["x"], tracks["y"], strict=True)]
+    nearest = dist.index(min(dist))
+    assert min(dist) < 0.1 and 1 <= nearest <= 5, "about 2.5 recorded frames a second"

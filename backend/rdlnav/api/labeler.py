@@ -17,11 +17,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import Session, select
 
 from rdlnav.api.deps import DbDep
+from rdlnav.api.routes import run_command
 from rdlnav.control import COMMANDS, ExpertController
 from rdlnav.data import Episode, Frame, LabelEdit
 from rdlnav.data.labels import EditError, add_edit, effective, redo, undo
 from rdlnav.learning import Autoencoder, AutoencoderCfg, list_models
 from rdlnav.learning.registry import current_layout, load_tensors
+from rdlnav.live.commands import Replay
 from rdlnav.live.snapshots import depth_colormap
 from rdlnav.sim import FAILURE_KEYS
 from rdlnav.world import list_worlds, load_world
@@ -345,3 +347,20 @@ def redo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
     if edit is None:
         raise HTTPException(409, "nothing to redo")
     return _edit_public(edit)
+
+
+@router.post("/{episode_id}/replay")
+async def replay(episode_id: int, db: DbDep, request: Request) -> dict[str, Any]:
+    """Replay the episode in the 3D view of the drive page, from its recorded poses."""
+    ep = _episode(db, episode_id)
+    rows = db.exec(
+        select(Frame.qpos).where(Frame.episode_id == episode_id).order_by(Frame.index)
+    ).all()
+    qpos = [np.frombuffer(q, "<f8").copy() for q in rows]
+    live = request.app.state.live
+    await run_command(live, Replay(episode_id=episode_id, world=ep.world, qpos=qpos))
+    return {
+        "episode_id": episode_id,
+        "frames": len(qpos),
+        "seconds": len(qpos) * ep.control_period_s,
+    }

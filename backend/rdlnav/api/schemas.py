@@ -75,6 +75,7 @@ class StatePublic(BaseModel):
     driver: str
     takeover: bool = Field(description="a person holds a key while a model drives")
     intervention: int | None = Field(description="episode recording the current takeover")
+    replaying: int | None = Field(default=None, description="episode being replayed in 3D")
     recording: int | None = Field(description="id of the episode being recorded, or null")
     episode_frames: int
     steps: int

@@ -13,6 +13,7 @@ __all__ = [
     "DeadMan",
     "DiscardRecording",
     "Key",
+    "Replay",
     "KeyName",
     "SetDriver",
     "StartRecording",
@@ -78,12 +79,22 @@ class SwitchWorld(_Base):
 
 
 @dataclass(kw_only=True)
+class Replay(_Base):
+    """Show a recorded episode in the 3D view from its recorded poses (driving pauses)."""
+
+    episode_id: int
+    world: str
+    qpos: list = field(default_factory=list, repr=False)
+
+
+@dataclass(kw_only=True)
 class DeadMan(_Base):
     """The driving tab went away or silent: release its keys and stop keyboard driving."""
 
 
 Command = (
-    Key
+    Replay
+    | Key
     | Action
     | SetDriver
     | StartRecording

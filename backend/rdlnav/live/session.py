@@ -141,7 +141,9 @@ class LiveSession:
         next_t = time.monotonic()
         while not self._stop.is_set():
             self._drain()
-            if self.running:
+            if self.replay is not None and not self.running:
+                self._replay_tick(tick)
+            elif self.running:
                 try:
                     self._tick(tick)
                 except Exception:  # a failing step must not end the loop
@@ -196,6 +198,7 @@ class LiveSession:
         self.driver_name = "keyboard"
         self.controller: Controller = self.keyboard
         self.step_by_human = False
+        self.replay: dict | None = None
         self._error: str | None = None
         self._place(0)
 
@@ -238,6 +241,7 @@ class LiveSession:
             case cmd.Key():
                 return self._key(c)
             case cmd.Action(kind="start"):
+                self.replay = None
                 self.running = True
             case cmd.Action(kind="pause"):
                 self.running = False
@@ -265,6 +269,8 @@ class LiveSession:
                 self._end_intervention()
                 self._load(c.world)
                 return self.world.spec.name
+            case cmd.Replay():
+                return self._start_replay(c)
             case cmd.DeadMan():
                 # The tab's keys are released whoever drives (a takeover ends and the model
                 # resumes); only keyboard driving stops.
@@ -292,6 +298,38 @@ class LiveSession:
         if self.running and self.in_step and (new != self.sim.step_command or self.model_driving):
             self.sim.relabel(new)
             self.step_by_human = self.model_driving
+
+    def _start_replay(self, c: cmd.Replay) -> int:
+        if self.recorder.recording:
+            raise SessionError("stop recording before replaying an episode")
+        if len(c.qpos) < 2:
+            raise SessionError(f"episode {c.episode_id} has fewer than two frames")
+        assert self.world is not None
+        if c.world != self.world.spec.name:
+            self._load(c.world)
+        self.running = False
+        self._end_intervention()
+        self.replay = {"episode": c.episode_id, "qpos": np.asarray(c.qpos), "t": 0.0}
+        self.trail.clear()
+        return c.episode_id
+
+    def _replay_tick(self, dt: float) -> None:
+        """Advance the replay: recorded poses at the control period, interpolated between."""
+        r = self.replay
+        assert r is not None
+        r["t"] += dt
+        pos = r["t"] / self.sim.control_period_s
+        k = int(pos)
+        q = r["qpos"]
+        if k >= len(q) - 1:
+            self.sim.show_state(q[-1])
+            self.replay = None
+            return
+        frac = pos - k
+        blend = q[k] * (1 - frac) + q[k + 1] * frac
+        quat = blend[3:7]
+        blend[3:7] = quat / np.linalg.norm(quat)
+        self.sim.show_state(blend)
 
     def _end_intervention(self) -> None:
         if getattr(self, "interventions", None) is not None and self.interventions.recording:
@@ -446,6 +484,7 @@ class LiveSession:
             "driver": self.driver_name,
             "takeover": self.model_driving and bool(self.keyboard.held),
             "intervention": self.interventions.episode_id,
+            "replaying": self.replay["episode"] if self.replay else None,
             "keys": self.keyboard.held,
             "recording": self.recorder.episode_id,
             "episode_frames": self.recorder.frames if self.recorder.recording else 0,

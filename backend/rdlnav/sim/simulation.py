@@ -234,6 +234,12 @@ class Simulation:
         self._advance(self.control_period_s)
         return self.end_step()
 
+    def show_state(self, qpos: np.ndarray) -> None:
+        """Put the model in a recorded configuration (for replay); no physics runs."""
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = 0
+        mujoco.mj_forward(self.model, self.data)
+
     def render_view(self) -> tuple[np.ndarray, np.ndarray, Features]:
         """Camera images and features of the state now, for display; changes nothing."""
         rgb, depth = self.camera.capture(self.data)
