@@ -212,6 +212,88 @@ def _learning_figures(world_name: str, frames: int) -> dict:
     }
 
 
+def _labeler_figures(world_name: str, frames: int, samples: int = 200) -> dict:
+    """Tracks of a long episode in one request, and frame images while scrubbing (p95)."""
+    import sqlite3
+    import subprocess
+    import sys
+    import urllib.request
+
+    import numpy as np
+
+    from rdlnav._net import free_port
+    from rdlnav.control import ExpertController, rollout
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Path(tmp) / "long.db"
+        world = load_world(world_name)
+        sim, rec = Simulation(world), Recorder(make_engine(db))
+        rec.start(world=world_name, driver="expert", control_period_s=0.4)
+        base_n = 200
+        rollout(sim, ExpertController(world), steps=base_n, on_step=rec.add)
+        rec.stop()
+        sim.close()
+        # Grow the episode to `frames` rows by repeating the recorded ones (same sizes).
+        with sqlite3.connect(db) as c:
+            cols = [r[1] for r in c.execute("pragma table_info(frame)") if r[1] not in ("id",)]
+            others = ", ".join(f"`{k}`" for k in cols if k != "index")
+            for k in range(1, frames // base_n):
+                c.execute(
+                    f"insert into frame (`index`, {others}) select `index` + {k * base_n},"
+                    f" {others} from frame where episode_id = 1 and `index` < {base_n}"
+                )
+            c.execute("update episode set frames = (select count(*) from frame) where id = 1")
+        port = free_port()
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "rdlnav.cli",
+                "serve",
+                "--port",
+                str(port),
+                "--world",
+                world_name,
+                "--db",
+                str(db),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        base = f"http://127.0.0.1:{port}"
+        try:
+            for _ in range(300):
+                try:
+                    urllib.request.urlopen(f"{base}/api/health", timeout=1)
+                    break
+                except OSError:
+                    time.sleep(0.2)
+            t0 = time.perf_counter()
+            with urllib.request.urlopen(f"{base}/api/episodes/1/tracks") as r:
+                n = len(json.loads(r.read())["index"])
+            tracks_s = time.perf_counter() - t0
+            rng = np.random.default_rng(0)
+            lat = []
+            for i in rng.integers(0, n, samples):
+                t0 = time.perf_counter()
+                for kind in ("rgb.jpg", "depth.jpg"):
+                    urllib.request.urlopen(f"{base}/api/episodes/1/frames/{i}/{kind}").read()
+                lat.append((time.perf_counter() - t0) * 1000)
+        finally:
+            proc.terminate()
+            proc.wait(timeout=20)
+    lat.sort()
+    return {
+        "labeler_episode_frames": n,
+        "labeler_tracks_s": tracks_s,
+        "labeler_frame_images_ms_p50": lat[len(lat) // 2],
+        "labeler_frame_images_ms_p95": lat[int(0.95 * (len(lat) - 1))],
+    }
+
+
 def run_benchmarks(
     *, world: str, steps: int, as_json: bool, trials: int = 20, learning_frames: int = 5640
 ) -> int:
@@ -220,8 +302,9 @@ def run_benchmarks(
     rec = _recorder_figures(world, min(steps, 200))
     tele = _teleop_figures(world, trials)
     learn = _learning_figures(world, learning_frames) if learning_frames else {}
+    lab = _labeler_figures(world, 18_000)
     if as_json:
-        print(json.dumps(sim | rec | tele | learn))
+        print(json.dumps(sim | rec | tele | learn | lab))
         return 0
     print(f"world {world}, {steps} control steps, cameras rendered every step")
     print(
@@ -256,4 +339,10 @@ def run_benchmarks(
             f"  inference per control step {learn['inference_ms_per_step']:8.3f} ms "
             f"(goal < {INFER_GOAL_MS} ms)"
         )
+    print(
+        f"  labeler, {lab['labeler_episode_frames']}-frame episode: tracks in one request "
+        f"{lab['labeler_tracks_s']:.2f} s; a frame's two images p50 "
+        f"{lab['labeler_frame_images_ms_p50']:.0f} ms, p95 "
+        f"{lab['labeler_frame_images_ms_p95']:.0f} ms (goal p95 < 100 ms)"
+    )
     return 0
