@@ -137,7 +137,6 @@ function setCursor(i) {
   $("scrub").value = cursor;
   const idx = tracks.index[cursor];
   $("cursor").textContent = `frame ${idx}, t ${tracks.t[cursor].toFixed(1)} s, command ${tracks.command[cursor]}`;
-  $("img-rgb").src = `/api/episodes/${episode.id}/frames/${idx}/rgb.jpg`;
   $("img-depth").src = `/api/episodes/${episode.id}/frames/${idx}/depth.jpg`;
   drawTimeline();
   drawMap();
@@ -159,6 +158,18 @@ async function loadGrid(idx) {
   loadGrid.want = want;
   const g = await api(`/api/episodes/${episode.id}/grid/${idx}`);
   if (loadGrid.want !== want) return;  // the cursor moved on
+  const img = new Image();
+  img.onload = () => {
+    if (loadGrid.want !== want) return;
+    const ctx = $("img-rgb").getContext("2d");
+    ctx.drawImage(img, 0, 0);
+    ctx.strokeStyle = "rgba(255,255,255,0.45)";
+    for (let r = 0; r < 6; r++) for (let c = 0; c < 8; c++) {
+      if (g.guide_cells[r][c]) { ctx.fillStyle = "rgba(255,215,0,0.35)"; ctx.fillRect(c * 40, r * 40, 40, 40); }
+      ctx.strokeRect(c * 40 + 0.5, r * 40 + 0.5, 40, 40);
+    }
+  };
+  img.src = `/api/episodes/${episode.id}/frames/${idx}/rgb.jpg`;
   const means = g.grid.filter((_, i) => i % 2 === 0), vars = g.grid.filter((_, i) => i % 2 === 1);
   heat("grid-mean", means, 0, 1);
   heat("grid-var", vars, 0, Math.max(...vars, 1e-3));

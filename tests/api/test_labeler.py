@@ -132,6 +132,7 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
     client, db = lab
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["grid"]) == 96 and g["reconstruction"] is None
+    assert len(g["guide_cells"]) == 6 and len(g["guide_cells"][0]) == 8
     train(TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
           engine=make_engine(db), models_dir=db.parent / "m")
     g = client.get("/api/episodes/1/grid/0").json()

@@ -208,12 +208,20 @@ def frame_grid(episode_id: int, index: int, db: DbDep, request: Request) -> dict
     """The frame's 96-value depth grid, and its reconstruction by the newest autoencoder."""
     _episode(db, episode_id)
     row = db.exec(
-        select(Frame.grid).where(Frame.episode_id == episode_id, Frame.index == index)
+        select(Frame.grid, Frame.guide_cells).where(
+            Frame.episode_id == episode_id, Frame.index == index
+        )
     ).first()
     if row is None:
         raise HTTPException(404, f"episode {episode_id} has no frame {index}")
-    grid = np.frombuffer(row, "<f4").astype(np.float32)
-    out: dict[str, Any] = {"grid": grid.tolist(), "reconstruction": None, "autoencoder": None}
+    grid = np.frombuffer(row[0], "<f4").astype(np.float32)
+    cells = np.frombuffer(row[1], np.uint8).astype(bool).reshape(6, 8)
+    out: dict[str, Any] = {
+        "grid": grid.tolist(),
+        "guide_cells": cells.tolist(),
+        "reconstruction": None,
+        "autoencoder": None,
+    }
     ae = _autoencoder(request.app.state.models_dir)
     if ae is not None:
         record, net, mean, std = ae
