@@ -61,7 +61,8 @@ function showJob(job) {
     const lines = [`model ${job.result.model_id} (${job.result.controller})`,
       `validation MSE ${m.val_mse?.toFixed?.(1) ?? "–"} deg², command accuracy ${m.val_command_accuracy !== null && m.val_command_accuracy !== undefined ? (100 * m.val_command_accuracy).toFixed(1) + "%" : "–"}`,
       `training MSE ${m.train_mse?.toFixed?.(1)}, accuracy ${(100 * m.train_command_accuracy).toFixed(1)}%`,
-      `${m.train_frames} training frames in ${m.train_episodes} episodes, ${m.val_frames} validation frames; ${m.train_seconds} s`];
+      `${m.train_frames} training frames in ${m.train_episodes} episodes, ${m.val_frames} validation frames; ${m.train_seconds} s`,
+      `labeler edits used: ${m.relabelled_frames ?? 0} frames relabelled, ${m.excluded_frames ?? 0} excluded`];
     for (const l of lines) { const p = document.createElement("div"); p.textContent = l; $("result").appendChild(p); }
     const b = document.createElement("button"); b.textContent = "Drive with it"; b.onclick = () => drive(job.result.model_id);
     $("result").appendChild(b);
