@@ -2,7 +2,7 @@
 
 A command is a change of heading in degrees for one control step: at the start of the step the
 target heading becomes the current heading plus the command. Between control steps, at the
-physics rate, a proportional controller turns the heading error into a yaw rate, and the yaw
+rate of 100 Hz, a proportional controller turns the heading error into a yaw rate, and the yaw
 rate into left and right wheel speeds around the constant forward speed.
 """
 

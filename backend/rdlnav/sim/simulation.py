@@ -2,7 +2,7 @@
 
 A control step is: the controller reads the latest Observation and returns a command; `step`
 sets the target heading, runs the physics for one control period with the heading controller at
-the physics rate, renders the camera, computes features and failure flags, and returns the next
+100 Hz, renders the camera, computes features and failure flags, and returns the next
 Observation. When an observation shows a fall or a lost trajectory, the next `step` is the
 supervisor's: it puts the robot back on the route past the failure instead of driving.
 
@@ -27,6 +27,7 @@ __all__ = ["Imu", "Observation", "Pose", "SimCfg", "Simulation"]
 
 _WHEELS_LEFT = ("wheel_fl", "wheel_rl")
 _WHEELS_RIGHT = ("wheel_fr", "wheel_rr")
+_CONTROL_EVERY = 2  # physics steps (5 ms) per heading-loop update
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -185,10 +186,11 @@ class Simulation:
 
     def _advance(self, seconds: float) -> None:
         m, d = self.model, self.data
-        for _ in range(max(1, round(seconds / m.opt.timestep))):
-            left, right = self.heading.wheel_speeds(self._yaw())
-            d.ctrl[self._left] = left
-            d.ctrl[self._right] = right
+        for k in range(max(1, round(seconds / m.opt.timestep))):
+            if k % _CONTROL_EVERY == 0:  # the heading loop runs at 100 Hz
+                left, right = self.heading.wheel_speeds(self._yaw())
+                d.ctrl[self._left] = left
+                d.ctrl[self._right] = right
             mujoco.mj_step(m, d)
 
     @property
