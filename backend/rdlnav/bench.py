@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import mujoco
@@ -95,6 +97,43 @@ def _recorder_figures(world_name: str, frames: int) -> dict:
     return {"recorder_frames_per_s": ours, "raw_insert_rows_per_s": raw}
 
 
+@contextlib.contextmanager
+def _server(world_name: str, db: Path) -> Iterator[str]:
+    """`rdlnav serve` in a child process on a free loopback port; yields its base URL."""
+    import subprocess
+    import sys
+    import urllib.request
+
+    from rdlnav._net import free_port
+
+    port = free_port()
+    cmd = [
+        sys.executable,
+        "-m",
+        "rdlnav.cli",
+        "serve",
+        "--port",
+        str(port),
+        "--world",
+        world_name,
+        "--db",
+        str(db),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(300):
+            try:
+                urllib.request.urlopen(f"{base}/api/health", timeout=1)
+                break
+            except OSError:
+                time.sleep(0.2)
+        yield base
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
 async def _key_latencies(url: str, trials: int) -> list[float]:
     """Key-down sent -> first state message showing the robot turning, in milliseconds."""
     import websockets
@@ -124,44 +163,13 @@ async def _key_latencies(url: str, trials: int) -> list[float]:
 
 def _teleop_figures(world_name: str, trials: int) -> dict:
     import asyncio
-    import subprocess
-    import sys
     import urllib.request
 
-    from rdlnav._net import free_port
-
-    port = free_port()
-    with tempfile.TemporaryDirectory() as tmp:
-        proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "rdlnav.cli",
-                "serve",
-                "--port",
-                str(port),
-                "--world",
-                world_name,
-                "--db",
-                str(Path(tmp) / "b.db"),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        try:
-            base = f"http://127.0.0.1:{port}"
-            for _ in range(300):
-                try:
-                    urllib.request.urlopen(f"{base}/api/health", timeout=1)
-                    break
-                except OSError:
-                    time.sleep(0.2)
-            lat = sorted(asyncio.run(_key_latencies(f"ws://127.0.0.1:{port}/ws", trials)))
-            with urllib.request.urlopen(f"{base}/api/metrics") as r:
-                metrics = json.loads(r.read())
-        finally:
-            proc.terminate()
-            proc.wait(timeout=20)
+    with tempfile.TemporaryDirectory() as tmp, _server(world_name, Path(tmp) / "b.db") as base:
+        url = base.replace("http", "ws") + "/ws"
+        lat = sorted(asyncio.run(_key_latencies(url, trials)))
+        with urllib.request.urlopen(f"{base}/api/metrics") as r:
+            metrics = json.loads(r.read())
     return {
         "key_to_motion_ms_p50": lat[len(lat) // 2],
         "key_to_motion_ms_p95": lat[min(len(lat) - 1, int(0.95 * len(lat)))],
@@ -215,13 +223,10 @@ def _learning_figures(world_name: str, frames: int) -> dict:
 def _labeler_figures(world_name: str, frames: int, samples: int = 200) -> dict:
     """Tracks of a long episode in one request, and frame images while scrubbing (p95)."""
     import sqlite3
-    import subprocess
-    import sys
     import urllib.request
 
     import numpy as np
 
-    from rdlnav._net import free_port
     from rdlnav.control import ExpertController, rollout
     from rdlnav.data import Recorder, make_engine
     from rdlnav.sim import Simulation
@@ -246,31 +251,7 @@ def _labeler_figures(world_name: str, frames: int, samples: int = 200) -> dict:
                     f" {others} from frame where episode_id = 1 and `index` < {base_n}"
                 )
             c.execute("update episode set frames = (select count(*) from frame) where id = 1")
-        port = free_port()
-        proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "rdlnav.cli",
-                "serve",
-                "--port",
-                str(port),
-                "--world",
-                world_name,
-                "--db",
-                str(db),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        base = f"http://127.0.0.1:{port}"
-        try:
-            for _ in range(300):
-                try:
-                    urllib.request.urlopen(f"{base}/api/health", timeout=1)
-                    break
-                except OSError:
-                    time.sleep(0.2)
+        with _server(world_name, db) as base:
             t0 = time.perf_counter()
             with urllib.request.urlopen(f"{base}/api/episodes/1/tracks") as r:
                 n = len(json.loads(r.read())["index"])
@@ -282,9 +263,6 @@ def _labeler_figures(world_name: str, frames: int, samples: int = 200) -> dict:
                 for kind in ("rgb.jpg", "depth.jpg"):
                     urllib.request.urlopen(f"{base}/api/episodes/1/frames/{i}/{kind}").read()
                 lat.append((time.perf_counter() - t0) * 1000)
-        finally:
-            proc.terminate()
-            proc.wait(timeout=20)
     lat.sort()
     return {
         "labeler_episode_frames": n,

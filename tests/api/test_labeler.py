@@ -114,12 +114,15 @@ def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> Non
     from rdlnav.learning import AutoencoderCfg, TrainCfg, train
 
     client, db = lab
-    client.post("/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 9,
-                                               "command": -20})
+    client.post(
+        "/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 9, "command": -20}
+    )
     client.post("/api/episodes/1/edits", json={"kind": "exclude", "start": 30, "end": 39})
-    rec = train(TrainCfg(controller="sdl", episodes="tag=demo",
-                         autoencoder=AutoencoderCfg(epochs=2)),
-                engine=make_engine(db), models_dir=db.parent / "m2")
+    rec = train(
+        TrainCfg(controller="sdl", episodes="tag=demo", autoencoder=AutoencoderCfg(epochs=2)),
+        engine=make_engine(db),
+        models_dir=db.parent / "m2",
+    )
     m = rec.metrics
     assert m["excluded_frames"] == 10 and m["train_frames"] + m["val_frames"] == 70
     recorded = client.get("/api/episodes/1/tracks").json()["recorded"][:10]
@@ -133,8 +136,11 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["grid"]) == 96 and g["reconstruction"] is None
     assert len(g["guide_cells"]) == 6 and len(g["guide_cells"][0]) == 8
-    train(TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
-          engine=make_engine(db), models_dir=db.parent / "m")
+    train(
+        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
+        engine=make_engine(db),
+        models_dir=db.parent / "m",
+    )
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
 
@@ -149,7 +155,9 @@ def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, 
     time.sleep(1.0)
     s = client.get("/api/state").json()
     assert not s["driving"]
-    dist = [((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
-            for x, y in zip(tracks["x"], tracks["y"], strict=True)]
+    dist = [
+        ((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
+        for x, y in zip(tracks["x"], tracks["y"], strict=True)
+    ]
     nearest = dist.index(min(dist))
     assert min(dist) < 0.1 and 1 <= nearest <= 5, "about 2.5 recorded frames a second"

@@ -22,24 +22,29 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path) -> None:
             page = browser.new_page(viewport={"width": 1500, "height": 1000})
             page.goto(f"{base}/label?episode=1")
             page.wait_for_function(
-                "document.querySelector('#ep-title').textContent.startsWith('1 ')")
+                "document.querySelector('#ep-title').textContent.startsWith('1 ')"
+            )
             page.fill("#author", "tester")
             page.click("#timeline", position={"x": 2, "y": 50})  # cursor to the first frame
             for _ in range(3):
                 page.keyboard.press("ArrowRight")
             for _ in range(4):
                 page.keyboard.press("Shift+ArrowRight")
-            page.wait_for_function("document.querySelector('#selection').textContent"
-                                   ".startsWith('selected 3–7')")
+            page.wait_for_function(
+                "document.querySelector('#selection').textContent.startsWith('selected 3–7')"
+            )
             page.keyboard.press("1")  # +30 for frames 3..7
-            page.wait_for_function("document.querySelector('#message').textContent"
-                                   " === 'command 3–7'")
+            page.wait_for_function(
+                "document.querySelector('#message').textContent === 'command 3–7'"
+            )
             page.keyboard.press("x")  # exclude the same range
-            page.wait_for_function("document.querySelector('#message').textContent"
-                                   " === 'exclude 3–7'")
+            page.wait_for_function(
+                "document.querySelector('#message').textContent === 'exclude 3–7'"
+            )
             page.keyboard.press("Control+z")  # undo the exclusion
-            page.wait_for_function("document.querySelector('#message').textContent"
-                                   ".startsWith('undo: exclude')")
+            page.wait_for_function(
+                "document.querySelector('#message').textContent.startsWith('undo: exclude')"
+            )
             browser.close()
         tracks = get_json(f"{base}/api/episodes/1/tracks")
         edits = get_json(f"{base}/api/episodes/1/edits")
@@ -51,4 +56,6 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path) -> None:
     assert tracks["recorded"] == recorded, "the recording itself never changes"
     assert all(tracks["included"])
     assert [(e["kind"], e["undone"], e["author"]) for e in edits] == [
-        ("command", False, "tester"), ("exclude", True, "tester")]
+        ("command", False, "tester"),
+        ("exclude", True, "tester"),
+    ]

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
+import pytest
+from sqlalchemy import Engine
 from sqlmodel import Session, select
 
 from rdlnav.data import Episode, Frame, make_engine
@@ -15,7 +18,9 @@ from tests.conftest import write_world
 from tests.jobs.test_jobs_api import _record
 
 
-def test_takeover_is_recorded_as_an_intervention_episode(tmp_path: Path) -> None:
+@pytest.fixture
+def model_session(tmp_path: Path) -> Iterator[tuple[LiveSession, str, Engine]]:
+    """A live session on a tiny world, and a small SDL model trained on recorded drives."""
     world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
     _record(db, world)
     engine = make_engine(db)
@@ -26,49 +31,44 @@ def test_takeover_is_recorded_as_an_intervention_episode(tmp_path: Path) -> None
     )
     live = LiveSession(LiveCfg(world=str(world)), engine=engine, models_dir=models)
     live.start()
-    try:
-        live.call(cmd.SetDriver(driver=f"model:{model.id}"))
-        time.sleep(0.9)
-        assert live.state["driver"] == f"model:{model.id}" and not live.state["takeover"]
-        live.call(cmd.Key(key="left", down=True))
-        time.sleep(1.3)
-        held = live.state
-        live.call(cmd.Key(key="right", down=False))
-        live.call(cmd.Key(key="left", down=False))
-        time.sleep(1.0)  # the model resumes at the next control step
-        after = live.state
-    finally:
-        live.stop()
+    yield live, model.id, engine
+    live.stop()
+
+
+def test_takeover_is_recorded_as_an_intervention_episode(
+    model_session: tuple[LiveSession, str, Engine],
+) -> None:
+    live, model_id, engine = model_session
+    live.call(cmd.SetDriver(driver=f"model:{model_id}"))
+    time.sleep(0.9)
+    assert live.state["driver"] == f"model:{model_id}" and not live.state["takeover"]
+    live.call(cmd.Key(key="left", down=True))
+    time.sleep(1.3)
+    held = live.state
+    live.call(cmd.Key(key="left", down=False))
+    time.sleep(1.0)  # the model resumes at the next control step
+    after = live.state
     assert held["takeover"] and held["command"] == 30 and held["intervention"] is not None
-    assert after["driver"] == f"model:{model.id}" and not after["takeover"]
+    assert after["driver"] == f"model:{model_id}" and not after["takeover"]
     assert after["intervention"] is None, "the takeover episode closes when the model resumes"
+    live.stop()  # flush the recorders before reading the database
     with Session(engine) as s:
         ep = s.get(Episode, held["intervention"])
         commands = s.exec(select(Frame.command).where(Frame.episode_id == ep.id)).all()
-    assert ep.status == "complete" and ep.tags == ["intervention", f"model:{model.id}"]
+    assert ep.status == "complete" and ep.tags == ["intervention", f"model:{model_id}"]
     assert 2 <= len(commands) <= 5 and set(commands) == {30.0}
 
 
-def test_silent_tab_ends_a_takeover_but_the_model_drives_on(tmp_path: Path) -> None:
-    world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
-    _record(db, world)
-    engine = make_engine(db)
-    model = train(
-        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=3)),
-        engine=engine,
-        models_dir=models,
-    )
-    live = LiveSession(LiveCfg(world=str(world)), engine=engine, models_dir=models)
-    live.start()
-    try:
-        live.call(cmd.SetDriver(driver=f"model:{model.id}"))
-        live.call(cmd.Key(key="left", down=True))
-        time.sleep(0.5)
-        assert live.state["takeover"]
-        live.call(cmd.DeadMan())
-        time.sleep(0.5)
-        s = live.state
-    finally:
-        live.stop()
+def test_silent_tab_ends_a_takeover_but_the_model_drives_on(
+    model_session: tuple[LiveSession, str, Engine],
+) -> None:
+    live, model_id, _ = model_session
+    live.call(cmd.SetDriver(driver=f"model:{model_id}"))
+    live.call(cmd.Key(key="left", down=True))
+    time.sleep(0.5)
+    assert live.state["takeover"]
+    live.call(cmd.DeadMan())
+    time.sleep(0.5)
+    s = live.state
     assert s["keys"] == [] and not s["takeover"] and s["driving"]
-    assert s["driver"] == f"model:{model.id}"
+    assert s["driver"] == f"model:{model_id}"
