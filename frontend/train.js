@@ -101,7 +101,7 @@ async function drive(modelId) {
 }
 
 async function loadJobs() {
-  const jobs = await getJSON("/api/jobs");
+  const jobs = (await getJSON("/api/jobs")).filter((j) => j.kind !== "eval");
   $("jobs").innerHTML = "";
   for (const j of jobs) {
     const tr = document.createElement("tr");
@@ -130,7 +130,10 @@ async function loadModels() {
       const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
     }
     const td = document.createElement("td");
-    if (m.kind !== "autoencoder") { const b = document.createElement("button"); b.textContent = "Drive"; b.onclick = () => drive(m.id); td.appendChild(b); }
+    if (m.kind !== "autoencoder") {
+      const b = document.createElement("button"); b.textContent = "Drive"; b.onclick = () => drive(m.id); td.appendChild(b);
+      const e = document.createElement("a"); e.textContent = " Evaluate"; e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);
+    }
     tr.appendChild(td);
     $("models").appendChild(tr);
   }

@@ -3,16 +3,23 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
 import urllib.request
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
 import rdlnav  # noqa: F401  (chooses the GL backend before mujoco is imported)
 from rdlnav._net import free_port
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+
+    from fastapi.testclient import TestClient
 
 TINY_WORLD = """
 name = "tiny"
@@ -77,6 +84,8 @@ def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        # Models and evaluations beside the test's database, never in the checkout's models/.
+        env=os.environ | {"RDLNAV_MODELS_DIR": str(db.parent / "models")},
     )
     base = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 90
@@ -88,3 +97,54 @@ def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]
             time.sleep(0.3)
     proc.kill()
     raise AssertionError("rdlnav serve did not become healthy")
+
+
+def record_demos(db: Path, world_path: Path) -> None:
+    """Two noisy-expert episodes tagged demo and one random drive, 40 steps each."""
+    from rdlnav.control import ExpertCfg, ExpertController, RandomWalkController, rollout
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    world = load_world(world_path)
+    sim, rec = Simulation(world), Recorder(make_engine(db))
+    for i, ctl in enumerate(
+        [
+            ExpertController(world, ExpertCfg(noise=0.5), seed=1),
+            ExpertController(world, ExpertCfg(noise=0.5), seed=2),
+            RandomWalkController(seed=3),
+        ]
+    ):
+        rec.start(
+            world="tiny",
+            driver=ctl.name,
+            control_period_s=0.4,
+            tags=["demo"] if i < 2 else ["random"],
+        )
+        rollout(sim, ctl, steps=40, start=i % 2, on_step=rec.add)
+        rec.stop()
+    sim.close()
+
+
+@pytest.fixture
+def app_client(tmp_path: Path) -> Iterator[TestClient]:
+    """The app in-process on the tiny world, with record_demos' episodes in its database."""
+    from fastapi.testclient import TestClient
+
+    from rdlnav.api import AppCfg, create_app
+
+    world = write_world(tmp_path)
+    record_demos(tmp_path / "j.db", world)
+    app = create_app(AppCfg(world=str(world), db=tmp_path / "j.db", models_dir=tmp_path / "m"))
+    with TestClient(app) as c:
+        yield c
+
+
+def wait_job(client: TestClient, job_id: int, statuses: set[str], timeout: float = 90) -> dict:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = client.get(f"/api/jobs/{job_id}").json()
+        if job["status"] in statuses:
+            return job
+        time.sleep(0.3)
+    raise AssertionError(f"job {job_id} stayed {job['status']}")

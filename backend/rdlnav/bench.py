@@ -297,7 +297,9 @@ def run_benchmarks(
     print(f"  RGB-D frames/s (one pass)  {sim['rgbd_frames_per_s']:8.1f}")
     print(
         f"  recorder frames/s          {rec['recorder_frames_per_s']:8.1f}   "
-        f"raw SQLite inserts of encoded rows/s {rec['raw_insert_rows_per_s']:.0f}"
+        f"raw SQLite inserts of encoded rows/s {rec['raw_insert_rows_per_s']:.0f}   ratio "
+        f"{rec['recorder_frames_per_s'] / rec['raw_insert_rows_per_s']:.2f} (the recorder also "
+        f"encodes the images)"
     )
     print(
         f"  teleop key-to-motion ms    p50 {tele['key_to_motion_ms_p50']:.0f}, "
@@ -315,7 +317,8 @@ def run_benchmarks(
         )
         print(
             f"  inference per control step {learn['inference_ms_per_step']:8.3f} ms "
-            f"(goal < {INFER_GOAL_MS} ms)"
+            f"(goal < {INFER_GOAL_MS} ms; {100 * learn['inference_ms_per_step'] / 400:.2f}% of "
+            f"the 400 ms control period)"
         )
     print(
         f"  labeler, {lab['labeler_episode_frames']}-frame episode: tracks in one request "

@@ -62,12 +62,10 @@ def _failure_table(failures: dict[str, int], steps: int) -> str:
 
 
 def _drive(args: argparse.Namespace, *, record: bool) -> int:
-    from rdlnav.control import RolloutResult, rollout
-    from rdlnav.sim import Simulation
+    from rdlnav.collect import drive_episodes
     from rdlnav.world import load_world
 
     world = load_world(args.world)
-    sim = Simulation(world)
     recorder = None
     if record:
         from rdlnav.data import Recorder, make_engine, mark_interrupted
@@ -78,51 +76,26 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
         mark_interrupted(engine)
         recorder = Recorder(engine)
     progress = _Progress(args.command, args.steps)
-    per_episode = args.episode_steps or args.steps
-    totals, episodes, done = RolloutResult(), [], 0
     t0 = time.perf_counter()
-    try:
-        while done < args.steps:
-            n = min(per_episode, args.steps - done)
-            start = args.start + len(episodes)
-            if recorder is not None:
-                recorder.start(
-                    world=world.spec.name,
-                    driver=args.driver,
-                    control_period_s=sim.control_period_s,
-                    operator=args.operator,
-                    tags=args.tag or [],
-                )
-
-            controller = _controller(
-                args.driver,
-                world,
-                args.seed + len(episodes),
-                args.noise,
-                getattr(args, "mode", None),
-            )
-            clean = getattr(args, "label", "applied") == "clean" and args.driver == "expert"
-
-            def hook(obs, command, _base=done, _c=controller, _clean=clean):  # noqa: ANN001, ANN202
-                if recorder is not None:
-                    if _clean:  # label: the expert's intention; applied: what noise made of it
-                        recorder.add(obs, _c.last_clean, applied=command)
-                    else:
-                        recorder.add(obs, command)
-                progress.update(_base + obs.step + 1)
-
-            result = rollout(sim, controller, steps=n, start=start, on_step=hook)
-            if recorder is not None:
-                ep_id = recorder.episode_id
-                episodes.append({"id": ep_id, "frames": recorder.stop()})
-            else:
-                episodes.append({"steps": n})
-            totals.extend(result)
-            done += n
-    finally:
-        if recorder is not None and recorder.recording:
-            recorder.stop("interrupted")
-        sim.close()
+    drive = drive_episodes(
+        world,
+        lambda k: _controller(
+            args.driver, world, args.seed + k, args.noise, getattr(args, "mode", None)
+        ),
+        steps=args.steps,
+        episode_steps=args.episode_steps,
+        start=args.start,
+        recorder=recorder,
+        episode_info={
+            "world": world.spec.name,
+            "driver": args.driver,
+            "operator": getattr(args, "operator", None),
+            "tags": getattr(args, "tag", None) or [],
+        },
+        clean_labels=getattr(args, "label", "applied") == "clean" and args.driver == "expert",
+        on_step=progress.update,
+    )
+    totals, episodes = drive.totals, drive.episodes
     wall_s = time.perf_counter() - t0
     out = totals.as_dict() | {"wall_s": round(wall_s, 3)}
     if record:
@@ -233,6 +206,88 @@ def _export(args: argparse.Namespace) -> int:
     )
     if args.json:
         print(json.dumps(vars(result)))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rdlnav.evaluation import evaluate, public
+    from rdlnav.evaluation.table import markdown_table, table_one
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+
+    def on_run(run: dict) -> None:
+        f = run["failures"]
+        print(
+            f"eval: run {run['run']} (start {run['start']}): {run['steps']} steps, "
+            f"{run['distance_m']:.0f} m, falls {f['falling']}, lost {f['lost_trajectory']}, "
+            f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    doc = evaluate(
+        args.model,
+        args.world,
+        models_dir=settings.models_dir,
+        worlds_dir=settings.worlds_dir,
+        runs=args.runs,
+        steps=args.steps,
+        seed=args.seed,
+        mode=args.mode,
+        workers=args.workers,
+        out_dir=Path(args.out) if args.out else None,
+        group=args.group,
+        on_run=on_run,
+    )
+    print(
+        f"{doc['controller']} {doc['model']} on {doc['world']}: "
+        f"{args.runs} runs x {args.steps} steps"
+    )
+    print(markdown_table(table_one({doc["controller"]: doc["runs"]})))
+    print(f"results: {doc['path']}/results.json, figure: {doc['path']}/trajectories.png")
+    if args.json:
+        print(json.dumps(public(doc)))
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from datetime import datetime
+    from pathlib import Path
+
+    from rdlnav.evaluation.reproduce import FULL, QUICK, reproduce
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = (
+        Path(args.out)
+        if args.out
+        else Path("reproduce") / (stamp + ("-quick" if args.quick else ""))
+    )
+    cfg = QUICK if args.quick else FULL
+    if args.workers:
+        from dataclasses import replace
+
+        cfg = replace(cfg, workers=args.workers)
+    try:
+        doc = reproduce(
+            cfg, out, worlds_dir=settings.worlds_dir, evaluations_dir=settings.evaluations_dir
+        )
+    except FileExistsError as e:
+        print(f"rdlnav: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from rdlnav.evaluation.table import markdown_table
+
+    print(markdown_table(doc["table"]))
+    claim = doc["claim"]
+    for c in claim["checks"]:
+        print(f"{'yes' if c['holds'] else 'NO '}  {c['check']}: {c['detail']}")
+    print(f"report: {out / 'REPORT.md'}  results: {out / 'results.json'}")
+    if args.json:
+        print(json.dumps({"out": str(out), "claim": claim, "timings_s": doc["timings_s"]}))
     return 0
 
 
@@ -348,6 +403,31 @@ def _parser() -> argparse.ArgumentParser:
     ex.add_argument("--episodes", default=None, help="episode selector (default all)")
     ex.add_argument("--out", required=True, help="an empty or new folder")
     ex.add_argument("--json", action="store_true", help="last line of stdout is JSON")
+    ev = sub.add_parser("eval", help="evaluate a controller: N runs, Table I counts, figure")
+    ev.add_argument("--model", required=True, help="expert, a model id, or a model folder")
+    ev.add_argument(
+        "--world",
+        default="test",
+        help="a world name in worlds/ (train, test) or a path to a world file",
+    )
+    ev.add_argument("--runs", type=_positive_int, default=5)
+    ev.add_argument("--steps", type=_positive_int, default=1800)
+    ev.add_argument("--seed", type=int, default=0, help="run i starts at start pose seed+i")
+    ev.add_argument("--mode", choices=("snap", "continuous"), default=None)
+    ev.add_argument(
+        "--workers", type=_positive_int, default=None, help="parallel runs (default: one per core)"
+    )
+    ev.add_argument("--out", default=None, help="folder for results.json and trajectories.png")
+    ev.add_argument("--group", default=None, help="a label to compare evaluations by")
+    ev.add_argument("--json", action="store_true", help="last line of stdout is JSON")
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's experiment end to end: data, 5 seeds x 3 controllers, Table I",
+    )
+    rp.add_argument("--quick", action="store_true", help="a small version (minutes, for CI)")
+    rp.add_argument("--out", default=None, help="a new folder (default reproduce/<time>)")
+    rp.add_argument("--workers", type=_positive_int, default=None, help="default: one per core")
+    rp.add_argument("--json", action="store_true", help="last line of stdout is JSON")
     bench = sub.add_parser("bench", help="measure simulation, rendering and recording speed")
     bench.add_argument("--world", default="train")
     bench.add_argument("--steps", type=_positive_int, default=150)
@@ -372,6 +452,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `rdlnav` console script."""
     args = _parser().parse_args(argv)
     from rdlnav._gl import GLUnavailableError
+    from rdlnav.evaluation import EvalError
     from rdlnav.learning import DatasetError, ModelError
     from rdlnav.world import WorldFileError
 
@@ -386,11 +467,15 @@ def main(argv: list[str] | None = None) -> int:
             return _train(args)
         if args.command == "export":
             return _export(args)
+        if args.command == "eval":
+            return _eval(args)
+        if args.command == "reproduce":
+            return _reproduce(args)
         return _bench(args)
     except WorldFileError as e:
         print(f"rdlnav: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (ModelError, DatasetError) as e:
+    except (ModelError, DatasetError, EvalError) as e:
         print(f"rdlnav: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except GLUnavailableError as e:

@@ -29,6 +29,11 @@ class Settings(BaseSettings):
         return self.datasets_dir / "rdlnav.db"
 
     @property
+    def evaluations_dir(self) -> Path:
+        """Where `rdlnav eval` and evaluation jobs keep their results and figures."""
+        return self.models_dir / "evaluations"
+
+    @property
     def robot_xml(self) -> Path:
         return self.worlds_dir / "robot.xml"
 

@@ -13,14 +13,13 @@ from sqlmodel import Session
 from rdlnav.api import AppCfg, create_app
 from rdlnav.data import make_engine
 from rdlnav.learning import effective_labels, load_episodes, parse_selector
-from tests.conftest import write_world
-from tests.jobs.test_jobs_api import _record
+from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
 def lab(tmp_path: Path) -> Iterator[tuple[TestClient, Path]]:
     world = write_world(tmp_path)
-    _record(tmp_path / "l.db", world)
+    record_demos(tmp_path / "l.db", world)
     app = create_app(AppCfg(world=str(world), db=tmp_path / "l.db", models_dir=tmp_path / "m"))
     with TestClient(app) as c:
         yield c, tmp_path / "l.db"

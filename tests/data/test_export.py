@@ -14,14 +14,13 @@ from sqlmodel import Session
 from rdlnav.cli import main
 from rdlnav.data import make_engine
 from rdlnav.data.labels import add_edit, effective
-from tests.conftest import write_world
-from tests.jobs.test_jobs_api import _record
+from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
 def db(tmp_path: Path) -> Path:
     path = tmp_path / "e.db"
-    _record(path, write_world(tmp_path))
+    record_demos(path, write_world(tmp_path))
     with Session(make_engine(path)) as s:
         add_edit(
             s,

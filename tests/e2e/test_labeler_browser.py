@@ -6,14 +6,13 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from tests.conftest import get_json, start_server, write_world
+from tests.conftest import get_json, record_demos, start_server, write_world
 from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
-from tests.jobs.test_jobs_api import _record
 
 
 def test_relabel_a_range_with_the_keyboard(tmp_path: Path) -> None:
     db, world = tmp_path / "lab.db", write_world(tmp_path)
-    _record(db, world)
+    record_demos(db, world)
     proc, base = start_server(db=db, world=world)
     try:
         recorded = get_json(f"{base}/api/episodes/1/tracks")["recorded"]

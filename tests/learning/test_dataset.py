@@ -10,8 +10,7 @@ import pytest
 from rdlnav.data import make_engine
 from rdlnav.learning import load_episodes, parse_selector, split_episodes
 from rdlnav.learning.dataset import EpisodeData, SelectorError
-from tests.conftest import write_world
-from tests.jobs.test_jobs_api import _record
+from tests.conftest import record_demos, write_world
 
 
 def test_selector_parsing() -> None:
@@ -26,7 +25,7 @@ def test_selector_parsing() -> None:
 
 def test_load_selected_episodes_with_their_features(tmp_path: Path) -> None:
     db = tmp_path / "d.db"
-    _record(db, write_world(tmp_path))
+    record_demos(db, write_world(tmp_path))
     engine = make_engine(db)
     demos = load_episodes(engine, parse_selector("tag=demo"))
     assert [e.episode_id for e in demos] == [1, 2]

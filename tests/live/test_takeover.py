@@ -14,15 +14,14 @@ from rdlnav.data import Episode, Frame, make_engine
 from rdlnav.learning import AutoencoderCfg, TrainCfg, train
 from rdlnav.live import LiveCfg, LiveSession
 from rdlnav.live import commands as cmd
-from tests.conftest import write_world
-from tests.jobs.test_jobs_api import _record
+from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
 def model_session(tmp_path: Path) -> Iterator[tuple[LiveSession, str, Engine]]:
     """A live session on a tiny world, and a small SDL model trained on recorded drives."""
     world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
-    _record(db, world)
+    record_demos(db, world)
     engine = make_engine(db)
     model = train(
         TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=5)),

@@ -15,7 +15,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 from rdlnav._net import free_port
-from rdlnav.api import jobs, labeler, routes, viser_proxy
+from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
@@ -90,6 +90,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
     )
     app.include_router(routes.router)
     app.include_router(jobs.router)
+    app.include_router(evaluations.router)
     app.include_router(labeler.router)
     app.include_router(viser_proxy.router)
 
@@ -108,6 +109,10 @@ def create_app(cfg: AppCfg) -> FastAPI:
     @app.get("/train", include_in_schema=False)
     def train_page() -> FileResponse:
         return FileResponse(FRONTEND / "train.html")
+
+    @app.get("/eval", include_in_schema=False)
+    def eval_page() -> FileResponse:
+        return FileResponse(FRONTEND / "eval.html")
 
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app

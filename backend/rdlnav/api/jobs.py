@@ -4,22 +4,26 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 from dataclasses import asdict
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import StreamingResponse
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 from sqlmodel import Session, select
 
 from rdlnav.api.deps import DbDep
 from rdlnav.data import JOB_ACTIVE, Job, JobEvent, JobPublic
+from rdlnav.evaluation import resolve_model
 from rdlnav.learning import ModelError, TrainCfg, list_models, load_record, parse_selector
 from rdlnav.learning.dataset import SelectorError
+from rdlnav.world import list_worlds
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api")
+_MODEL_ID = re.compile(r"^[A-Za-z0-9_-]{1,100}$")  # an id, never a path
 
 
 class TrainRequest(BaseModel):
@@ -39,13 +43,41 @@ class TrainRequest(BaseModel):
     output_mode: Literal["snap", "continuous"] = "continuous"
 
 
+class EvalRequest(BaseModel):
+    """An evaluation job: the SPEC protocol on one world (see `rdlnav eval`)."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["eval"]
+    model: str = Field(min_length=1, max_length=200, description="expert or a model id")
+    world: str = Field(default="test", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    runs: int = Field(default=5, ge=1, le=50)
+    steps: int = Field(default=1800, ge=1, le=50_000)
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    mode: Literal["snap", "continuous"] | None = None
+    group: str | None = Field(default=None, max_length=100)
+
+
+def _job_kind(body: Any) -> str:
+    kind = body.get("kind", "train") if isinstance(body, dict) else getattr(body, "kind", "train")
+    return kind if kind in ("train", "eval") else "train"  # the train model names a bad kind
+
+
+# A body without "kind" is a training job, as before evaluations were jobs too.
+JobRequest = Annotated[
+    Annotated[TrainRequest, Tag("train")] | Annotated[EvalRequest, Tag("eval")],
+    Discriminator(_job_kind),
+]
+
+
 @router.get("/training/defaults")
 def training_defaults() -> dict[str, Any]:
     return asdict(TrainCfg())
 
 
 @router.post("/jobs", status_code=201)
-def create_job(body: TrainRequest, request: Request) -> JobPublic:
+def create_job(body: JobRequest, request: Request) -> JobPublic:
+    if isinstance(body, EvalRequest):
+        return _create_eval_job(body, request)
     for name in ("episodes", "autoencoder_episodes"):
         try:
             parse_selector(getattr(body, name))
@@ -57,6 +89,25 @@ def create_job(body: TrainRequest, request: Request) -> JobPublic:
         except ModelError as e:
             raise HTTPException(422, f"autoencoder_id: {e}") from None
     job = request.app.state.executor.submit(kind=body.kind, params=body.model_dump())
+    return JobPublic.model_validate(job, from_attributes=True)
+
+
+def _create_eval_job(body: EvalRequest, request: Request) -> JobPublic:
+    live_world = request.app.state.live.world  # the served world counts even outside worlds/
+    if live_world is not None and live_world.spec.name == body.world and live_world.path:
+        world = str(live_world.path)
+    elif body.world in list_worlds():
+        world = body.world
+    else:
+        raise HTTPException(422, f"world: no world named {body.world!r}; known: {list_worlds()}")
+    if body.model != "expert" and not _MODEL_ID.match(body.model):
+        raise HTTPException(422, f"model: expected expert or a model id, got {body.model!r}")
+    try:
+        resolve_model(body.model, request.app.state.models_dir)
+    except ModelError as e:
+        raise HTTPException(422, f"model: {e}") from None
+    params = body.model_dump() | {"world_path": world}
+    job = request.app.state.executor.submit(kind="eval", params=params)
     return JobPublic.model_validate(job, from_attributes=True)
 
 

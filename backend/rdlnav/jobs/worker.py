@@ -58,7 +58,11 @@ class _Reporter:
             assert job is not None
             if event.get("phase") == "autoencoder" and "epoch" in event:
                 self.ae_trained = True
-            if "epoch" in event:
+            if event.get("phase") == "eval" and "run" in event:
+                overall = (event["run"] + 1) / event["runs"]
+                job.progress = round(min(overall, 0.99), 4)
+                job.eta_s = round(now / overall * (1 - overall), 1)
+            elif "epoch" in event:
                 frac = event["epoch"] / event["epochs"]
                 if event["phase"] == "autoencoder":
                     overall = _AE_SHARE * frac
@@ -92,8 +96,51 @@ def _finish(engine, job_id: int, **fields: Any) -> None:  # noqa: ANN001
         s.commit()
 
 
+def _run_eval(params: dict[str, Any], report: _Reporter, models_dir: Path) -> dict[str, Any]:
+    from rdlnav.evaluation import evaluate, public
+    from rdlnav.learning import Cancelled
+    from rdlnav.settings import get_settings
+
+    runs = int(params.get("runs", 5))
+    done: list[dict[str, Any]] = []
+
+    def on_run(run: dict[str, Any]) -> None:
+        done.append(run)
+        f = run["failures"]
+        report(
+            {
+                "phase": "eval",
+                "run": run["run"],
+                "runs": runs,
+                "failures": f,
+                "distance_m": run["distance_m"],
+                "log": f"run {run['run'] + 1}/{runs} (start {run['start']}): falls "
+                f"{f['falling']}, lost {f['lost_trajectory']}, too near {f['too_near_wall']}, "
+                f"{run['distance_m']:.0f} m",
+            }
+        )
+        if report.should_stop():
+            raise Cancelled
+
+    report({"phase": "eval", "log": f"evaluating {params['model']} on {params['world']}"})
+    doc = evaluate(
+        params["model"],
+        params.get("world_path") or params["world"],
+        models_dir=models_dir,
+        worlds_dir=get_settings().worlds_dir,
+        runs=runs,
+        steps=int(params.get("steps", 1800)),
+        seed=int(params.get("seed", 0)),
+        mode=params.get("mode"),
+        workers=1,  # one core for the job: the live simulation keeps the other
+        group=params.get("group"),
+        on_run=on_run,
+    )
+    return public(doc)
+
+
 def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
-    """Entry point of a worker process: run job `job_id` to its end state."""
+    """Entry point of a worker process: run job `job_id` (training or evaluation) to its end."""
     import os
 
     from rdlnav.learning import Cancelled, train
@@ -103,18 +150,25 @@ def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
         job = s.get(Job, job_id)
         assert job is not None
         job.status, job.pid, job.started_at = "running", os.getpid(), datetime.now(UTC)
-        params = dict(job.params)
+        params, kind = dict(job.params), job.kind
         s.add(job)
         s.commit()
     report = _Reporter(engine, job_id)
     try:
-        record = train(
-            train_cfg_from_params(params),
-            engine=engine,
-            models_dir=Path(models_dir),
-            progress=report,
-            should_stop=report.should_stop,
-        )
+        if kind == "eval":
+            doc = _run_eval(params, report, Path(models_dir))
+            metrics = {"mean": doc["mean"], "std": doc["std"]}
+            result = {"evaluation_id": doc["id"], "model_id": doc["model"], "world": doc["world"]}
+        else:
+            record = train(
+                train_cfg_from_params(params),
+                engine=engine,
+                models_dir=Path(models_dir),
+                progress=report,
+                should_stop=report.should_stop,
+            )
+            metrics = record.metrics
+            result = {"model_id": record.id, "controller": record.kind, "path": record.path}
     except Cancelled:
         _finish(engine, job_id, status="cancelled", error="cancelled by the user")
     except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
@@ -127,7 +181,7 @@ def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
             status="succeeded",
             progress=1.0,
             eta_s=0.0,
-            metrics=record.metrics,
-            result={"model_id": record.id, "controller": record.kind, "path": record.path},
+            metrics=metrics,
+            result=result,
         )
     engine.dispose()

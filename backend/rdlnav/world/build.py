@@ -15,7 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from rdlnav.world.route import Route, expand_fillets
+from rdlnav.world.route import Route, expand_fillets, offset_curve
 from rdlnav.world.spec import WorldFileError, WorldSpec
 from rdlnav.world.terrain import Terrain, generate_terrain
 
@@ -99,28 +99,6 @@ def _f(*values: float) -> str:
     return " ".join(f"{v:.5g}" for v in values)
 
 
-def _offset_curve(route: Route, offset: float, arc_step_deg: float = 10.0) -> np.ndarray:
-    """Points at `offset` to the left of the wall; arcs round the corners that turn away."""
-    v = route.vertices
-    n = len(v)
-    out: list[np.ndarray] = []
-    for i in range(n):
-        a = v[i] - v[i - 1]
-        b = v[(i + 1) % n] - v[i]
-        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-        na, nb = np.array([-a[1], a[0]]), np.array([-b[1], b[0]])
-        turn = math.atan2(a[0] * b[1] - a[1] * b[0], float(a @ b))
-        if turn < -1e-6:  # the wall turns right, away from the robot: go round on an arc
-            steps = max(1, math.ceil(abs(math.degrees(turn)) / arc_step_deg))
-            start = math.atan2(na[1], na[0])
-            for q in np.linspace(start, start + turn, steps + 1):
-                out.append(v[i] + offset * np.array([math.cos(q), math.sin(q)]))
-        else:
-            miter = (na + nb) / np.linalg.norm(na + nb)
-            out.append(v[i] + offset * miter / max(math.cos(turn / 2), 0.2))
-    return np.array(out)
-
-
 def _densify(curves: tuple[np.ndarray, ...], step: float) -> tuple[np.ndarray, ...]:
     """Subdivide closed curves of equal vertex count alike, at most `step` apart on the first."""
     closed = [np.vstack([c, c[:1]]) for c in curves]
@@ -141,8 +119,8 @@ def _guideline_meshes(
     Returns (vertex string, face string, bounding circle) per piece, for MJCF mesh assets.
     """
     g = spec.guideline
-    inner = _offset_curve(route, g.offset_m - g.width_m / 2)
-    outer = _offset_curve(route, g.offset_m + g.width_m / 2)
+    inner = offset_curve(route, g.offset_m - g.width_m / 2)
+    outer = offset_curve(route, g.offset_m + g.width_m / 2)
     inner, outer = _densify((inner, outer), _GUIDE_STEP_M)
     m = len(inner)
     per_piece = max(2, round(_PIECE_M / _GUIDE_STEP_M))

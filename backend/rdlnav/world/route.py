@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["Route", "expand_fillets"]
+__all__ = ["Route", "expand_fillets", "offset_curve"]
 
 _ARC_STEP_M = 0.5
 _CHUNK = 8_192
@@ -139,3 +139,25 @@ class Route:
         a, _ = self.point_at(s - window_m)
         b, _ = self.point_at(s + window_m)
         return math.atan2(b[1] - a[1], b[0] - a[0])
+
+
+def offset_curve(route: Route, offset: float, arc_step_deg: float = 10.0) -> np.ndarray:
+    """Points at `offset` to the left of the wall; arcs round the corners that turn away."""
+    v = route.vertices
+    n = len(v)
+    out: list[np.ndarray] = []
+    for i in range(n):
+        a = v[i] - v[i - 1]
+        b = v[(i + 1) % n] - v[i]
+        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        na, nb = np.array([-a[1], a[0]]), np.array([-b[1], b[0]])
+        turn = math.atan2(a[0] * b[1] - a[1] * b[0], float(a @ b))
+        if turn < -1e-6:  # the wall turns right, away from the robot: go round on an arc
+            steps = max(1, math.ceil(abs(math.degrees(turn)) / arc_step_deg))
+            start = math.atan2(na[1], na[0])
+            for q in np.linspace(start, start + turn, steps + 1):
+                out.append(v[i] + offset * np.array([math.cos(q), math.sin(q)]))
+        else:
+            miter = (na + nb) / np.linalg.norm(na + nb)
+            out.append(v[i] + offset * miter / max(math.cos(turn / 2), 0.2))
+    return np.array(out)

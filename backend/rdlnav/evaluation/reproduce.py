@@ -1,0 +1,445 @@
+"""`rdlnav reproduce`: the paper's experiment end to end, and a report of what came out.
+
+Stages, each timed:
+1. data: noisy-expert demonstrations on the Train world (the stand-in for the paper's joystick
+   driver; labels are the expert's intention, the noise steers, see `rdlnav collect --label`)
+   plus random-drive frames, which only the autoencoder sees;
+2. train: one autoencoder, then SDL, RDL and MLP-LSTM with every seed;
+3. eval: each seed's model drives one run on the Test world from its own start pose (run k
+   from start pose k), so each controller has as many independent runs as seeds; the expert
+   drives the same start poses as a reference;
+4. report: REPORT.md (Table I beside the paper's, the claim check, figures, environment,
+   timings) and results.json.
+
+Everything lives in the output folder (its own SQLite file and model registry), so a
+reproduction never mixes with the user's recordings; its evaluations are also stored, under a
+group named after the folder, where the evaluation page finds them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from rdlnav.evaluation.figure import draw_trajectories
+from rdlnav.evaluation.protocol import RunSpec, default_workers, run_many, summarize
+from rdlnav.evaluation.table import (
+    CONTROLLERS,
+    LABELS,
+    PAPER,
+    check_claim,
+    markdown_table,
+    table_one,
+)
+
+__all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReproduceCfg:
+    """The experiment's sizes; FULL is the paper's protocol, QUICK a small run for CI."""
+
+    train_world: str = "train"
+    test_world: str = "test"
+    demo_frames: int = 5640  # the paper's training set size
+    episode_steps: int = 470
+    noise: float = 0.5
+    random_frames: int = 2000
+    seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
+    eval_steps: int = 1800
+    controllers: tuple[str, ...] = CONTROLLERS
+    expert_reference: bool = True
+    epochs: int | None = None  # None: each controller's own default (nets.py)
+    autoencoder_epochs: int | None = None
+    workers: int | None = None  # None: one per core
+
+
+FULL = ReproduceCfg()
+QUICK = ReproduceCfg(
+    demo_frames=480,
+    episode_steps=120,
+    random_frames=160,
+    seeds=(0, 1),
+    eval_steps=150,
+    epochs=15,
+    autoencoder_epochs=10,
+)
+
+
+def _stderr(msg: str) -> None:
+    print(f"reproduce: {msg}", file=sys.stderr, flush=True)
+
+
+def _collect(cfg: ReproduceCfg, db: Path, worlds_dir: Path) -> dict[str, int]:
+    from rdlnav.collect import drive_episodes
+    from rdlnav.control import ExpertCfg, ExpertController, RandomWalkController
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.world import load_world
+
+    world = load_world(cfg.train_world, worlds_dir=worlds_dir)
+    engine = make_engine(db)
+    recorder = Recorder(engine)
+    info = {"world": world.spec.name, "operator": "rdlnav reproduce"}
+    demo = drive_episodes(
+        world,
+        lambda k: ExpertController(world, ExpertCfg(noise=cfg.noise), seed=k),
+        steps=cfg.demo_frames,
+        episode_steps=cfg.episode_steps,
+        recorder=recorder,
+        episode_info=info | {"driver": "expert", "tags": ["demo"]},
+        clean_labels=True,
+    )
+    rand = drive_episodes(
+        world,
+        lambda k: RandomWalkController(seed=1000 + k),
+        steps=cfg.random_frames,
+        episode_steps=cfg.episode_steps,
+        start=3,
+        recorder=recorder,
+        episode_info=info | {"driver": "random", "tags": ["random"]},
+    )
+    engine.dispose()
+    return {
+        "demo_frames": sum(e["frames"] for e in demo.episodes),
+        "demo_episodes": len(demo.episodes),
+        "random_frames": sum(e["frames"] for e in rand.episodes),
+        "random_episodes": len(rand.episodes),
+    }
+
+
+def _train_one(params: dict[str, Any], db: str, models_dir: str) -> dict[str, Any]:
+    """One training run in a worker process (one torch thread: the pool is the parallelism)."""
+    import torch
+
+    from rdlnav.data import make_engine
+    from rdlnav.jobs import train_cfg_from_params
+    from rdlnav.learning import train
+
+    torch.set_num_threads(1)
+    engine = make_engine(db)
+    rec = train(train_cfg_from_params(params), engine=engine, models_dir=Path(models_dir))
+    engine.dispose()
+    return {
+        "controller": rec.kind,
+        "seed": params["seed"],
+        "model_id": rec.id,
+        "path": rec.path,
+        "autoencoder_id": rec.autoencoder_id,
+        "metrics": rec.metrics,
+    }
+
+
+def _train_all(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[dict[str, Any]]:
+    base = {
+        "episodes": "tag=demo",
+        "autoencoder_episodes": None,  # demonstrations and random drives
+        "output_mode": "continuous",
+        "epochs": cfg.epochs,
+        "autoencoder_epochs": cfg.autoencoder_epochs,
+    }
+    jobs = [base | {"controller": c, "seed": s} for c in cfg.controllers for s in cfg.seeds]
+    # The first job that needs the autoencoder trains it; every other one reuses it (frozen).
+    first = next((j for j in jobs if j["controller"] != "mlp-lstm"), None)
+    out: list[dict[str, Any]] = []
+    if first is not None:
+        jobs.remove(first)
+        out.append(_train_one(first, str(db), str(models_dir)))
+        log(f"trained {first['controller']} seed {first['seed']} and the autoencoder")
+        for j in jobs:
+            j["autoencoder_id"] = out[0]["autoencoder_id"]
+    workers = cfg.workers or default_workers(len(jobs))
+    if workers <= 1:
+        for j in jobs:
+            out.append(_train_one(j, str(db), str(models_dir)))
+            log(f"trained {j['controller']} seed {j['seed']}")
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
+            for j, fut in zip(jobs, futures, strict=True):
+                out.append(fut.result())
+                log(f"trained {j['controller']} seed {j['seed']}")
+    return sorted(out, key=lambda r: (cfg.controllers.index(r["controller"]), r["seed"]))
+
+
+def _environment() -> dict[str, Any]:
+    import mujoco
+    import numpy
+    import torch
+
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpu_count": os.cpu_count(),
+        "torch": torch.__version__,
+        "mujoco": mujoco.__version__,
+        "numpy": numpy.__version__,
+        "mujoco_gl": os.environ.get("MUJOCO_GL"),
+    }
+
+
+def reproduce(
+    cfg: ReproduceCfg,
+    out: Path,
+    *,
+    worlds_dir: Path,
+    evaluations_dir: Path | None = None,
+    log: Log = _stderr,
+) -> dict[str, Any]:
+    """Run the experiment into `out`; returns results.json's content."""
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"{out} is not empty; pass a new or empty folder with --out")
+    out.mkdir(parents=True, exist_ok=True)
+    test_path = resolve_world_path(cfg.test_world, worlds_dir).resolve()
+    test_spec = load_world_spec(test_path)
+    resolve_world_path(cfg.train_world, worlds_dir)  # fail before an hour of work, not after
+    db, models_dir = out / "data.db", out / "models"
+    timings: dict[str, float] = {}
+    t_all = time.perf_counter()
+
+    t0 = time.perf_counter()
+    log(f"data: {cfg.demo_frames} noisy-expert and {cfg.random_frames} random frames")
+    data = _collect(cfg, db, worlds_dir)
+    timings["data"] = round(time.perf_counter() - t0, 1)
+
+    t0 = time.perf_counter()
+    log(f"train: {len(cfg.controllers)} controllers x {len(cfg.seeds)} seeds")
+    models = _train_all(cfg, db, models_dir, log)
+    timings["train"] = round(time.perf_counter() - t0, 1)
+
+    t0 = time.perf_counter()
+    specs, owners = [], []
+    for k, m in enumerate(models):
+        run = cfg.seeds.index(m["seed"])
+        specs.append(
+            RunSpec(
+                model=m["path"],
+                world=str(test_path),
+                index=run,
+                start=m["seed"],
+                seed=m["seed"],
+                steps=cfg.eval_steps,
+            )
+        )
+        owners.append(k)
+    if cfg.expert_reference:
+        for run, s in enumerate(cfg.seeds):
+            specs.append(
+                RunSpec(
+                    model="expert",
+                    world=str(test_path),
+                    index=run,
+                    start=s,
+                    seed=s,
+                    steps=cfg.eval_steps,
+                )
+            )
+            owners.append(None)
+    log(f"eval: {len(specs)} runs of {cfg.eval_steps} steps on {test_spec.name}")
+    done = [0]
+
+    def on_done(r: dict[str, Any]) -> None:
+        done[0] += 1
+        log(f"eval: {done[0]}/{len(specs)} runs done")
+
+    results = run_many(specs, workers=cfg.workers, on_done=on_done)
+    timings["eval"] = round(time.perf_counter() - t0, 1)
+
+    by_controller: dict[str, list[dict[str, Any]]] = {}
+    for owner, r in zip(owners, results, strict=True):
+        kind = "expert" if owner is None else models[owner]["controller"]
+        r = r | {"model_id": None if owner is None else models[owner]["model_id"]}
+        by_controller.setdefault(kind, []).append(r)
+
+    t0 = time.perf_counter()
+    table = table_one(by_controller)
+    claim = check_claim(table)
+    figures = {}
+    for kind, runs in by_controller.items():
+        fig = out / "figures" / f"{kind}.png"
+        f = summarize(runs)["mean"]["failures"]
+        draw_trajectories(
+            test_spec,
+            runs,
+            fig,
+            title=f"{LABELS.get(kind, kind)} on {test_spec.name}: {len(runs)} runs x "
+            f"{cfg.eval_steps} steps; falls {f['falling']:.1f}/run, too near "
+            f"{f['too_near_wall']:.1f}/run",
+        )
+        figures[kind] = str(fig.relative_to(out))
+    group = f"reproduce-{out.resolve().name}"
+    if evaluations_dir is not None:
+        _store_evaluations(
+            by_controller, models, cfg, test_spec.name, group, evaluations_dir, out / "figures"
+        )
+    timings["report"] = round(time.perf_counter() - t0, 1)
+    timings["total"] = round(time.perf_counter() - t_all, 1)
+    doc = {
+        "controllers": {
+            k: {"runs": [_strip(r) for r in runs], **summarize(runs)}
+            for k, runs in by_controller.items()
+        },
+        "paper": PAPER,
+        "table": table,
+        "claim": claim,
+        "config": asdict(cfg),
+        "data": data,
+        "models": [{k: v for k, v in m.items() if k != "path"} for m in models],
+        "figures": figures,
+        "timings_s": timings,
+        "environment": _environment(),
+        "group": group,
+        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    (out / "results.json").write_text(json.dumps(doc, indent=1))
+    (out / "REPORT.md").write_text(_report(doc, by_controller))
+    log(f"done in {timings['total']:.0f} s: {out / 'REPORT.md'}")
+    return doc
+
+
+def _strip(run: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in run.items() if k != "path"}
+
+
+def _store_evaluations(
+    by_controller: dict[str, list[dict[str, Any]]],
+    models: list[dict[str, Any]],
+    cfg: ReproduceCfg,
+    world: str,
+    group: str,
+    evaluations_dir: Path,
+    figures_dir: Path,
+) -> None:
+    """One evaluation per controller (its runs are the seeds' runs), for the evaluation page."""
+    from rdlnav.evaluation.evaluate import FIGURE, RESULTS
+
+    for kind, runs in by_controller.items():
+        eval_id = f"{group}-{kind}"
+        folder = evaluations_dir / eval_id
+        folder.mkdir(parents=True, exist_ok=True)
+        ids = [m["model_id"] for m in models if m["controller"] == kind]
+        doc = {
+            "id": eval_id,
+            "model": f"{kind} x{len(runs)} seeds" if ids else "expert",
+            "models": ids,
+            "controller": kind,
+            "world": world,
+            "group": group,
+            "config": {
+                "runs": len(runs),
+                "steps": cfg.eval_steps,
+                "seed": cfg.seeds[0],
+                "mode": None,
+            },
+            "runs": runs,
+            **summarize(runs),
+            "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
+        }
+        (folder / RESULTS).write_text(json.dumps(doc))
+        # The figure was drawn once into the report folder; the page reads this copy.
+        shutil.copyfile(figures_dir / f"{kind}.png", folder / FIGURE)
+
+
+def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]]) -> str:
+    cfg, t, env = doc["config"], doc["timings_s"], doc["environment"]
+    lines = [
+        "# rdlnav reproduction of Table I",
+        "",
+        f"Generated by `rdlnav reproduce` on {doc['created_at']}. Numbers are mean ± sample "
+        "standard deviation of the count per run; each run is one seed's model driving "
+        f"{cfg['eval_steps']} control steps on the `{cfg['test_world']}` world from its own "
+        "start pose.",
+        "",
+        "## Table I: ours beside the paper's",
+        "",
+        markdown_table(doc["table"]),
+        "",
+        "The paper reports falls and too-near-to-wall only; lost trajectory, no visible "
+        "trajectory and too far from wall are this simulator's other counters (SPEC section "
+        "4). Falls and lost trajectories count once per event (the supervisor then puts the "
+        "robot back on the route); the other rows count control steps.",
+        "",
+        "## The claim",
+        "",
+    ]
+    claim = doc["claim"]
+    if claim["holds"] is None:
+        lines.append(f"Not checked: {claim['why']}.")
+    else:
+        verdict = "holds" if claim["holds"] else "does NOT hold"
+        lines.append(
+            f"The paper's claim (RDL falls less than Basic SDL and MLP-LSTM by more than the "
+            f"run-to-run spread, and is not worse on too near to wall) **{verdict}** here:"
+        )
+        lines.append("")
+        for c in claim["checks"]:
+            lines.append(f"- {'yes' if c['holds'] else 'NO'}: {c['check']} ({c['detail']})")
+    cells = {r["key"]: r["cells"] for r in doc["table"]["rows"]}
+    if all(c in cells["falling"] for c in CONTROLLERS):
+        f = cells["falling"]
+        lines.append("")
+        for other in ("sdl", "mlp-lstm"):
+            ours = _cut(f[other]["mean"], f["rdl"]["mean"])
+            paper = _cut(PAPER[other]["falling"], PAPER["rdl"]["falling"])
+            lines.append(
+                f"- Falls, RDL against {LABELS[other]}: {ours} here, {paper} in the paper."
+            )
+    lines += [
+        "",
+        "## Runs",
+        "",
+        "| controller | run | model | start | falls | lost | too near "
+        "| no visible | too far | distance (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for kind, runs in by_controller.items():
+        for r in runs:
+            f = r["failures"]
+            lines.append(
+                f"| {LABELS.get(kind, kind)} | {r['run']} | {r.get('model_id') or 'expert'} | "
+                f"{r['start']} | {f['falling']} | {f['lost_trajectory']} | {f['too_near_wall']} "
+                f"| {f['no_visible_trajectory']} | {f['too_far_wall']} | {r['distance_m']:.0f} |"
+            )
+    lines += ["", "## Trajectories (as the paper's Fig. 8)", ""]
+    for kind, path in doc["figures"].items():
+        lines += [f"### {LABELS.get(kind, kind)}", "", f"![{kind}]({path})", ""]
+    d = doc["data"]
+    lines += [
+        "## Data and training",
+        "",
+        f"- {d['demo_frames']} noisy-expert frames in {d['demo_episodes']} episodes on "
+        f"`{cfg['train_world']}` (noise {cfg['noise']}; labels: the expert's intention, the "
+        f"noise steers) and {d['random_frames']} random-drive frames for the autoencoder.",
+        f"- Seeds {', '.join(map(str, cfg['seeds']))}; epochs "
+        f"{cfg['epochs'] or 'the defaults'}; one autoencoder shared by SDL and RDL (frozen).",
+        "",
+        "## Stages",
+        "",
+        "| stage | seconds |",
+        "|---|---|",
+    ]
+    lines += [f"| {k} | {v:.0f} |" for k, v in t.items()]
+    lines += ["", "## Environment", ""]
+    lines += [f"- {k}: {v}" for k, v in env.items()]
+    lines += ["", "Rerun: `rdlnav reproduce --out DIR` (`--quick` for the small CI version).", ""]
+    return "\n".join(lines)
+
+
+def _cut(other: float, rdl: float) -> str:
+    if other <= 0:
+        return "no falls to cut"
+    return f"{100 * (other - rdl) / other:.0f}% fewer"

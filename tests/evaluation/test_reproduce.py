@@ -1,0 +1,56 @@
+"""`rdlnav reproduce --quick`: the whole experiment, small, produces the report and figures."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from rdlnav.sim.failures import FAILURE_KEYS
+
+
+def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> None:
+    out = tmp_path / "repro"
+    env = os.environ | {"RDLNAV_MODELS_DIR": str(tmp_path / "registry")}
+    r = subprocess.run(
+        [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    last = json.loads(r.stdout.strip().splitlines()[-1])
+    assert last["out"] == str(out) and set(last["timings_s"]) >= {"data", "train", "eval"}
+
+    doc = json.loads((out / "results.json").read_text())
+    assert set(doc["controllers"]) == {"sdl", "rdl", "mlp-lstm", "expert"}
+    for kind in ("sdl", "rdl", "mlp-lstm"):
+        runs = doc["controllers"][kind]["runs"]
+        assert len(runs) == 2, "one run per seed"
+        assert [r["start"] for r in runs] == [0, 1]
+        assert all(set(r["failures"]) == set(FAILURE_KEYS) for r in runs)
+        assert len({r["model_id"] for r in runs}) == 2, "each seed its own model"
+        assert (out / doc["figures"][kind]).read_bytes()[:4] == b"\x89PNG"
+    assert doc["paper"]["rdl"] == {"falling": 1.6, "too_near_wall": 10.6}
+    assert doc["data"]["demo_frames"] == 480 and doc["data"]["random_frames"] == 160
+    assert doc["claim"]["holds"] in (True, False) and len(doc["claim"]["checks"]) == 4
+
+    report = (out / "REPORT.md").read_text()
+    assert "## Table I: ours beside the paper's" in report
+    assert "| Falling and losing balance |" in report and "| 13 |" in report
+    assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
+    # The evaluation page finds the reproduction's evaluations, grouped.
+    stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
+    assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp-lstm", "rdl", "sdl")]
+
+    again = subprocess.run(
+        [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
+    assert again.returncode == 2 and "is not empty" in again.stderr
