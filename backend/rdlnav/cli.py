@@ -117,6 +117,17 @@ def _drive(args: argparse.Namespace, *, record: bool) -> int:
     return 0
 
 
+def _is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -125,9 +136,18 @@ def _serve(args: argparse.Namespace) -> int:
     from rdlnav.world import load_world_spec, resolve_world_path
 
     settings = get_settings()
+    if not _is_loopback(args.host) and not settings.token:
+        print(
+            f"rdlnav: error: serving on {args.host} needs an access token: set RDLNAV_TOKEN "
+            "(every request must then carry it), or serve on 127.0.0.1",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     load_world_spec(resolve_world_path(args.world, settings.worlds_dir))  # fail fast, exit 2
     db = args.db or settings.database_url or settings.default_db_path
-    app = create_app(AppCfg(world=args.world, db=db, viser_port=args.viser_port))
+    app = create_app(
+        AppCfg(world=args.world, db=db, viser_port=args.viser_port, token=settings.token or None)
+    )
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_max_size=1 << 20)

@@ -22,6 +22,8 @@ class Settings(BaseSettings):
     datasets_dir: Path = PROJECT_ROOT / "datasets"
     models_dir: Path = PROJECT_ROOT / "models"
     database_url: str | None = None
+    # Required to serve on anything but loopback; then every request must carry it.
+    token: str | None = None
 
     @property
     def default_db_path(self) -> Path:

@@ -7,7 +7,15 @@ import pytest
 import torch
 from torch import nn
 
-from rdlnav.learning import Autoencoder, AutoencoderCfg, ElmanRDL, Encoder, RDLCfg
+from rdlnav.learning import (
+    MLPLSTM,
+    Autoencoder,
+    AutoencoderCfg,
+    ElmanRDL,
+    Encoder,
+    MLPLSTMCfg,
+    RDLCfg,
+)
 from rdlnav.learning.train import SCALE, _fit_recurrent, _fit_sdl
 
 
@@ -64,25 +72,44 @@ def _memory_task(n: int, length: int, seed: int) -> list[tuple[np.ndarray, np.nd
     return seqs
 
 
-def test_rdl_learns_what_a_memoryless_model_cannot() -> None:
-    torch.manual_seed(0)
-    train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
-    net = ElmanRDL(24, 24)
+def _fit_quietly(net: torch.nn.Module, train: list, *, epochs: int, lr: float) -> None:
     _fit_recurrent(
-        net,
+        net,  # type: ignore[arg-type]
         train,
-        epochs=300,
+        epochs=epochs,
         window=60,
-        lr=0.02,
+        lr=lr,
         weight_decay=0.0,
         clip=1.0,
         val=[],
         progress=lambda e: None,
         should_stop=lambda: False,
     )
+
+
+def test_rdl_learns_what_a_memoryless_model_cannot() -> None:
+    torch.manual_seed(0)
+    train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
+    net = ElmanRDL(24, 24)
+    _fit_quietly(net, train, epochs=300, lr=0.02)
     from rdlnav.learning.train import _evaluate
 
     rdl = _evaluate(net, test)
     sdl = _evaluate(_fit_sdl(train), test)
     assert rdl["command_accuracy"] > 0.95
     assert sdl["command_accuracy"] < 0.9 and rdl["mse"] < 0.3 * sdl["mse"]
+
+
+def test_mlp_lstm_classifies_the_commands_as_the_paper_does() -> None:
+    """One output unit per command, cross-entropy; the most likely command drives."""
+    torch.manual_seed(0)
+    train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
+    net = MLPLSTM(24, MLPLSTMCfg())
+    assert net.out.out_features == 3
+    _fit_quietly(net, train, epochs=150, lr=0.01)
+    from rdlnav.learning.train import _evaluate, _predict
+
+    preds = _predict(net, test[0][0])
+    assert set(np.unique(preds)) <= {-20.0, 0.0, 30.0}, "outputs are commands, not averages"
+    result = _evaluate(net, test)
+    assert result["command_accuracy"] > 0.95 and result["loss"] < 0.2

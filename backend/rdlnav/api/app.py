@@ -16,6 +16,7 @@ from fastapi.staticfiles import StaticFiles
 
 from rdlnav._net import free_port
 from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
+from rdlnav.api.auth import TokenGate
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
@@ -38,6 +39,7 @@ class AppCfg:
     viser_port: int = 0
     models_dir: Path | None = None
     live: LiveCfg | None = None
+    token: str | None = None  # with a token, every route and WebSocket requires it (auth.py)
 
 
 def create_app(cfg: AppCfg) -> FastAPI:
@@ -88,6 +90,8 @@ def create_app(cfg: AppCfg) -> FastAPI:
         lifespan=lifespan,
         description="Drive, record and (soon) train the RDL off-road navigator.",
     )
+    if cfg.token:
+        app.add_middleware(TokenGate, token=cfg.token)
     app.include_router(routes.router)
     app.include_router(jobs.router)
     app.include_router(evaluations.router)

@@ -32,6 +32,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rdlnav.evaluation.figure import draw_trajectories
 from rdlnav.evaluation.protocol import RunSpec, default_workers, run_many, summarize
 from rdlnav.evaluation.table import (
@@ -42,6 +44,7 @@ from rdlnav.evaluation.table import (
     markdown_table,
     table_one,
 )
+from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
 
@@ -306,7 +309,7 @@ def reproduce(
         "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     (out / "results.json").write_text(json.dumps(doc, indent=1))
-    (out / "REPORT.md").write_text(_report(doc, by_controller))
+    (out / "REPORT.md").write_text(_report(doc | {"world_spec": test_spec}, by_controller))
     log(f"done in {timings['total']:.0f} s: {out / 'REPORT.md'}")
     return doc
 
@@ -398,6 +401,8 @@ def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]])
             lines.append(
                 f"- Falls, RDL against {LABELS[other]}: {ours} here, {paper} in the paper."
             )
+    lines += ["", "## Where the failures happen", ""]
+    lines += _diagnostics(doc["world_spec"], by_controller)
     lines += [
         "",
         "## Runs",
@@ -437,6 +442,40 @@ def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]])
     lines += [f"- {k}: {v}" for k, v in env.items()]
     lines += ["", "Rerun: `rdlnav reproduce --out DIR` (`--quick` for the small CI version).", ""]
     return "\n".join(lines)
+
+
+def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """Falls by pit and too-near events by corner: what memory is for, controller by controller."""
+    pits = np.array([(p.x, p.y, p.radius) for p in spec.terrain.pits]).reshape(-1, 3)
+    corners = np.array([p[:2] for p in spec.route.points], dtype=float)
+    lines = [
+        "A fall is put at a pit when it happens within 1 m of the pit's rim; a too-near event "
+        "(its first step) at a corner when within 3 m of a corner of the wall. Counts are "
+        "totals over all runs.",
+        "",
+        "| controller | falls at pits | falls elsewhere | pits fallen into | too near at corners "
+        "| too near elsewhere |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind, runs in by_controller.items():
+        events = [e for r in runs for e in r.get("events", [])]
+        at_pit, elsewhere, which = 0, 0, set()
+        for e in (e for e in events if e["kind"] == "falling"):
+            gap = np.hypot(pits[:, 0] - e["x"], pits[:, 1] - e["y"]) - pits[:, 2]
+            if len(gap) and gap.min() <= 1.0:
+                at_pit += 1
+                which.add(int(gap.argmin()))
+            else:
+                elsewhere += 1
+        near = [e for e in events if e["kind"] == "too_near_wall"]
+        at_corner = sum(
+            1 for e in near if np.hypot(corners[:, 0] - e["x"], corners[:, 1] - e["y"]).min() <= 3
+        )
+        lines.append(
+            f"| {LABELS.get(kind, kind)} | {at_pit} | {elsewhere} | {len(which)} of {len(pits)} "
+            f"| {at_corner} | {len(near) - at_corner} |"
+        )
+    return lines
 
 
 def _cut(other: float, rdl: float) -> str:

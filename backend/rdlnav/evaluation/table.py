@@ -73,7 +73,8 @@ def check_claim(table: Mapping[str, Any]) -> dict[str, Any]:
 
     "Beyond the spread" means the mean +- one standard deviation intervals over runs do not
     overlap: mean(other) - mean(RDL) > std(other) + std(RDL). "Not worse near the wall" means
-    RDL's mean too-near count exceeds the other's by no more than the larger of the two spreads.
+    RDL's mean too-near count is within the other controller's own run-to-run spread above its
+    mean: mean(RDL) <= mean(other) + std(other). RDL's own spread never excuses it.
     """
     cells = {r["key"]: r["cells"] for r in table["rows"]}
     if not all(c in cells["falling"] for c in CONTROLLERS):
@@ -94,7 +95,7 @@ def check_claim(table: Mapping[str, Any]) -> dict[str, Any]:
             }
         )
         excess = rdl_n["mean"] - o_n["mean"]
-        allowed = max(rdl_n["std"], o_n["std"])
+        allowed = o_n["std"]
         checks.append(
             {
                 "check": f"RDL not worse than {LABELS[other]} on too near to wall",

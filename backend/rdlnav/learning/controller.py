@@ -35,6 +35,15 @@ class LearnedController:
         tensors = load_tensors(record)
         self._mean = np.array(record.normalisation["grid_mean"], np.float32)
         self._std = np.array(record.normalisation["grid_std"], np.float32)
+        norm = record.normalisation
+        self._in_norm = (
+            (
+                torch.tensor(norm["input_mean"], dtype=torch.float32)[None],
+                torch.tensor(norm["input_std"], dtype=torch.float32)[None],
+            )
+            if "input_mean" in norm
+            else None
+        )
         self._encoder: Encoder | None = None
         if record.kind != "mlp-lstm":
             self._encoder = Encoder(tuple(record.config["autoencoder"]["widths"]))
@@ -47,7 +56,14 @@ class LearnedController:
             self._net = ElmanRDL(n_in, int(record.config["rdl"]["hidden"]))
         else:
             cfg = record.config["mlp_lstm"]
-            self._net = MLPLSTM(n_in, MLPLSTMCfg(mlp=tuple(cfg["mlp"]), lstm=cfg["lstm"]))
+            self._net = MLPLSTM(
+                n_in,
+                MLPLSTMCfg(
+                    mlp=tuple(cfg["mlp"]),
+                    lstm=cfg["lstm"],
+                    output=cfg.get("output", "regression"),  # older models: one linear unit
+                ),
+            )
         self._net.load_state_dict(_part(tensors, "head."))
         self._net.eval()
         self.reset()
@@ -64,10 +80,14 @@ class LearnedController:
             x = grid
         else:
             x = torch.cat([self._encoder(grid), torch.from_numpy(features[None, N_GRID:])], 1)
+        if self._in_norm is not None:
+            x = (x - self._in_norm[0]) / self._in_norm[1]
         if isinstance(self._net, ElmanRDL):
             y, self._state = self._net.step(x, self._state)
         elif isinstance(self._net, MLPLSTM):
             y, self._state = self._net(x[:, None], self._state)
+            if self._net.classes:  # the most likely command, already in degrees
+                return float(COMMANDS.values[int(y.reshape(-1).argmax())])
         else:
             y = self._net(x)
         return float(y.reshape(-1)[0]) * self.scale

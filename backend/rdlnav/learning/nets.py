@@ -12,9 +12,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import torch
 from torch import nn
+
+N_COMMANDS = 3  # {-20, 0, +30}: the classes of a classifying output layer
 
 __all__ = [
     "Autoencoder",
@@ -96,8 +99,14 @@ class RDLCfg:
     epochs: int = 600
     window: int = 48
     lr: float = 1e-2
-    weight_decay: float = 1e-5
+    # With 5,640 frames the Elman layer overfits within ~20 epochs at 1e-5 (validation loss
+    # rising while training loss halves); 1e-3 kept validation improving for ~470 epochs and
+    # gave the lowest validation loss of 1e-5, 1e-3, 3e-3 and 1e-2.
+    weight_decay: float = 1e-3
     clip_grad: float = 1.0
+    # Standardise the 24 inputs (training-set mean and std) before the Elman layer: the
+    # encoder's logistic features and the guideline positions have very different scales.
+    standardize_inputs: bool = True
 
 
 class ElmanRDL(nn.Module):
@@ -128,8 +137,15 @@ class ElmanRDL(nn.Module):
 
 @dataclass(frozen=True, kw_only=True)
 class MLPLSTMCfg:
-    """Paper Fig. 7: depth grid -> MLP -> LSTM -> output, trained end to end."""
+    """Paper Fig. 7: depth grid -> MLP -> LSTM -> output, trained end to end.
 
+    `output="classes"` is the paper's baseline (section 4: "in the output layer, each
+    combination of actions in the task has one unit"): one logit per command of {-20, 0, +30},
+    cross-entropy, the most likely command drives. `"regression"` is one linear unit trained
+    like RDL's, kept for comparison (and for models trained before the choice existed).
+    """
+
+    output: Literal["classes", "regression"] = "classes"
     mlp: tuple[int, ...] = (64, 32)
     lstm: int = 32
     epochs: int = 200
@@ -151,7 +167,8 @@ class MLPLSTM(nn.Module):
             width = w
         self.mlp = nn.Sequential(*layers)
         self.lstm = nn.LSTM(width, cfg.lstm, batch_first=True)
-        self.out = nn.Linear(cfg.lstm, 1)
+        self.classes = cfg.output == "classes"
+        self.out = nn.Linear(cfg.lstm, N_COMMANDS if self.classes else 1)
         self.hidden = cfg.lstm
 
     def initial_state(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -160,5 +177,7 @@ class MLPLSTM(nn.Module):
     def forward(
         self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor]
     ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """x: (batch, time, n_in) -> (batch, time, 3) logits, or (batch, time) outputs."""
         h, state = self.lstm(self.mlp(x), state)
-        return self.out(h).squeeze(-1), state
+        out = self.out(h)
+        return (out if self.classes else out.squeeze(-1)), state

@@ -51,6 +51,7 @@ ControllerKind = Literal["sdl", "rdl", "mlp-lstm"]
 Progress = Callable[[dict[str, Any]], None]
 N_GRID = 96
 SCALE = 30.0  # commands are learned in units of 30 degrees
+_COMMAND_VALUES = torch.tensor(COMMANDS.values, dtype=torch.float32)
 
 
 class Cancelled(Exception):
@@ -244,7 +245,14 @@ def _fit_recurrent(
         total, count = 0.0, 0.0
         for x, y, m in batches:
             out, state = net(x, state)
-            loss = torch.sum(m * (out - y) ** 2) / torch.clamp(m.sum(), min=1.0)
+            if getattr(net, "classes", False):  # cross-entropy over the commands
+                target = _command_index(y * SCALE)
+                per_step = torch.nn.functional.cross_entropy(
+                    out.reshape(-1, out.shape[-1]), target.reshape(-1), reduction="none"
+                ).reshape(m.shape)
+            else:
+                per_step = (out - y) ** 2
+            loss = torch.sum(m * per_step) / torch.clamp(m.sum(), min=1.0)
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(net.parameters(), clip)
@@ -253,14 +261,16 @@ def _fit_recurrent(
             total += loss.item() * float(m.sum())
             count += float(m.sum())
         if epoch % 10 == 0 or epoch == epochs - 1:
+            mean_loss = total / count
             event = {
                 "phase": "controller",
                 "epoch": epoch + 1,
                 "epochs": epochs,
-                "loss": total / count * SCALE**2,
+                # Squared degrees for regression; nats (cross-entropy) for a classifier.
+                "loss": mean_loss if getattr(net, "classes", False) else mean_loss * SCALE**2,
             }
             if val:
-                event["val_loss"] = _evaluate(net, val)["mse"]
+                event["val_loss"] = _evaluate(net, val)["loss"]
                 # Early stopping: keep the weights that did best on the validation episodes.
                 if best is None or event["val_loss"] < best[0]:
                     best = (event["val_loss"], copy.deepcopy(net.state_dict()))
@@ -277,17 +287,35 @@ def _predict(net: ElmanRDL | MLPLSTM | torch.nn.Linear, x: np.ndarray) -> np.nda
     if isinstance(net, torch.nn.Linear):
         return (net(t[0]).squeeze(-1) * SCALE).numpy()
     out, _ = net(t, net.initial_state(1))
+    if getattr(net, "classes", False):
+        return _COMMAND_VALUES[out[0].argmax(-1)].numpy()
     return (out[0] * SCALE).numpy()
+
+
+def _command_index(degrees: torch.Tensor) -> torch.Tensor:
+    """The index of the nearest command of {-20, 0, +30} for each value."""
+    return torch.argmin(torch.abs(degrees[..., None] - _COMMAND_VALUES), dim=-1)
+
+
+@torch.no_grad()
+def _cross_entropy(net: MLPLSTM, seqs: list[tuple[np.ndarray, np.ndarray]]) -> float:
+    total, n = 0.0, 0
+    for x, y in seqs:
+        logits, _ = net(torch.from_numpy(x)[None], net.initial_state(1))
+        target = _command_index(torch.from_numpy(y.astype(np.float32)))
+        total += float(torch.nn.functional.cross_entropy(logits[0], target, reduction="sum"))
+        n += len(y)
+    return total / max(n, 1)
 
 
 def _evaluate(net: Any, seqs: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
     preds = np.concatenate([_predict(net, x) for x, _ in seqs])
     labels = np.concatenate([y for _, y in seqs])
     snapped = np.array([COMMANDS.snap(float(p)) for p in preds])
-    return {
-        "mse": float(np.mean((preds - labels) ** 2)),
-        "command_accuracy": float(np.mean(snapped == labels)),
-    }
+    mse = float(np.mean((preds - labels) ** 2))
+    # What early stopping minimises: the training loss, measured on held-out episodes.
+    loss = _cross_entropy(net, seqs) if getattr(net, "classes", False) else mse
+    return {"mse": mse, "command_accuracy": float(np.mean(snapped == labels)), "loss": loss}
 
 
 def _fit_sdl(seqs: list[tuple[np.ndarray, np.ndarray]]) -> torch.nn.Linear:
@@ -374,6 +402,18 @@ def train(
         return [(_inputs(e, cfg.controller, enc, mean, std), e.commands) for e in eps]
 
     train_seqs, val_seqs = seqs(train_eps), seqs(val_eps)
+    in_norm: dict[str, list[float]] = {}
+    if cfg.controller == "rdl" and cfg.rdl.standardize_inputs:
+        x = np.concatenate([x for x, _ in train_seqs])
+        in_mean, in_std = x.mean(axis=0), np.maximum(x.std(axis=0), 1e-3)
+        in_norm = {"input_mean": in_mean.tolist(), "input_std": in_std.tolist()}
+
+        def standardize(
+            ss: list[tuple[np.ndarray, np.ndarray]],
+        ) -> list[tuple[np.ndarray, np.ndarray]]:
+            return [(((x - in_mean) / in_std).astype(np.float32), y) for x, y in ss]
+
+        train_seqs, val_seqs = standardize(train_seqs), standardize(val_seqs)
     net: Any
     if cfg.controller == "sdl":
         net = _fit_sdl(train_seqs)
@@ -444,7 +484,7 @@ def train(
         tensors=tensors,
         config=config,
         layout=current_layout(),
-        normalisation={"grid_mean": mean.tolist(), "grid_std": std.tolist()},
+        normalisation={"grid_mean": mean.tolist(), "grid_std": std.tolist()} | in_norm,
         dataset={
             "episodes": selector.as_text(),
             "train_episode_ids": [e.episode_id for e in train_eps],

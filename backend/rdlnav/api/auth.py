@@ -1,0 +1,169 @@
+"""Access control: with RDLNAV_TOKEN set, every route and every WebSocket needs the token.
+
+Scripts send `Authorization: Bearer <token>`. Browsers log in once at /login, which sets an
+HttpOnly cookie holding an HMAC of the token (never the token itself). The gate is plain ASGI
+middleware in front of the whole app, so nothing routed (pages, API, /ws, the 3D view's /viser
+channel, static files, /docs) is reachable without it; viser itself listens on loopback only.
+Refused WebSocket handshakes get an HTTP 401, like the API.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import html
+import json
+from http.cookies import SimpleCookie
+from typing import Any
+from urllib.parse import parse_qs, quote
+
+__all__ = ["COOKIE", "TokenGate", "session_value"]
+
+COOKIE = "rdlnav_session"
+_MAX_FORM = 4096  # the login form is one short field
+ASGIApp = Any
+
+
+def session_value(token: str) -> str:
+    """The cookie value for a token: an HMAC, so the cookie does not reveal the token."""
+    return hmac.new(token.encode(), b"rdlnav-session-v1", hashlib.sha256).hexdigest()
+
+
+def _headers(scope: dict[str, Any]) -> dict[str, str]:
+    return {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers", [])}
+
+
+def _safe_next(target: str) -> str:
+    # Only paths on this server: no scheme, no host, no protocol-relative "//".
+    return target if target.startswith("/") and not target.startswith("//") else "/"
+
+
+_LOGIN_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>rdlnav · log in</title>
+<style>body{{font-family:sans-serif;background:#111;color:#ddd;display:grid;place-items:center;
+height:100vh;margin:0}}form{{background:#1b1d21;padding:20px 24px;border-radius:6px;display:grid;
+gap:10px;min-width:300px}}input,button{{font-size:15px;padding:6px}}.err{{color:#ff8a80}}</style>
+</head><body><form method="post" action="/login">
+<h2>rdlnav</h2><label>Access token <input type="password" name="token" id="token"
+autofocus required></label><input type="hidden" name="next" value="{next}">
+<button type="submit" id="login">Log in</button><p class="err" id="error">{error}</p>
+</form></body></html>"""
+
+
+class TokenGate:
+    """ASGI middleware: lets a request through only with the token or the login cookie."""
+
+    def __init__(self, app: ASGIApp, token: str) -> None:
+        if not token:
+            raise ValueError("TokenGate needs a non-empty token")
+        self.app, self.token, self.session = app, token, session_value(token)
+
+    def authorized(self, headers: dict[str, str]) -> bool:
+        auth = headers.get("authorization", "")
+        if auth[:7].lower() == "bearer " and hmac.compare_digest(
+            auth[7:].strip().encode(), self.token.encode()
+        ):
+            return True
+        jar = SimpleCookie()
+        try:
+            jar.load(headers.get("cookie", ""))
+        except Exception:  # noqa: BLE001 (a malformed cookie header is just no cookie)
+            return False
+        morsel = jar.get(COOKIE)
+        return morsel is not None and hmac.compare_digest(morsel.value, self.session)
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        if scope["type"] == "http" and scope["path"] in ("/login", "/logout"):
+            await self._login(scope, receive, send)
+            return
+        headers = _headers(scope)
+        if self.authorized(headers):
+            await self.app(scope, receive, send)
+        elif scope["type"] == "websocket":
+            await self._refuse_websocket(scope, receive, send)
+        else:
+            await self._refuse_http(scope, headers, send)
+
+    async def _refuse_websocket(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        await receive()  # websocket.connect
+        if "websocket.http.response" in scope.get("extensions", {}):
+            body = b'{"detail": "authentication required"}'
+            await send(
+                {
+                    "type": "websocket.http.response.start",
+                    "status": 401,
+                    "headers": [
+                        (b"content-type", b"application/json"),
+                        (b"www-authenticate", b"Bearer"),
+                        (b"content-length", str(len(body)).encode()),
+                    ],
+                }
+            )
+            await send({"type": "websocket.http.response.body", "body": body})
+        else:  # a server without the extension: refuse the handshake (HTTP 403)
+            await send({"type": "websocket.close", "code": 1008})
+
+    async def _refuse_http(self, scope: dict[str, Any], headers: dict[str, str], send: Any) -> None:
+        path = scope["path"]
+        wants_page = scope["method"] == "GET" and "text/html" in headers.get("accept", "")
+        if wants_page and not path.startswith("/api"):
+            query = scope.get("query_string", b"").decode("latin-1")
+            target = path + (f"?{query}" if query else "")
+            await _respond(send, 303, b"", [(b"location", f"/login?next={quote(target)}".encode())])
+            return
+        body = json.dumps(
+            {
+                "detail": "authentication required: send 'Authorization: Bearer <token>' "
+                "(RDLNAV_TOKEN), or log in at /login"
+            }
+        ).encode()
+        await _respond(
+            send,
+            401,
+            body,
+            [(b"content-type", b"application/json"), (b"www-authenticate", b"Bearer")],
+        )
+
+    async def _login(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["path"] == "/logout":
+            cookie = f"{COOKIE}=; Path=/; Max-Age=0; HttpOnly; SameSite=Strict".encode()
+            await _respond(send, 303, b"", [(b"location", b"/login"), (b"set-cookie", cookie)])
+            return
+        query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
+        if scope["method"] != "POST":
+            page = _LOGIN_PAGE.format(
+                next=html.escape(_safe_next(query.get("next", ["/"])[0])), error=""
+            )
+            await _respond(
+                send, 200, page.encode(), [(b"content-type", b"text/html; charset=utf-8")]
+            )
+            return
+        body = b""
+        while True:
+            msg = await receive()
+            body += msg.get("body", b"")
+            if len(body) > _MAX_FORM:
+                await _respond(send, 413, b'{"detail": "login form too large"}', [])
+                return
+            if not msg.get("more_body"):
+                break
+        form = parse_qs(body.decode("utf-8", "replace"))
+        given = form.get("token", [""])[0]
+        target = _safe_next(form.get("next", ["/"])[0])
+        if hmac.compare_digest(given.encode(), self.token.encode()):
+            cookie = f"{COOKIE}={self.session}; Path=/; HttpOnly; SameSite=Strict".encode()
+            await _respond(
+                send, 303, b"", [(b"location", target.encode()), (b"set-cookie", cookie)]
+            )
+            return
+        page = _LOGIN_PAGE.format(next=html.escape(target), error="wrong token")
+        await _respond(send, 401, page.encode(), [(b"content-type", b"text/html; charset=utf-8")])
+
+
+async def _respond(send: Any, status: int, body: bytes, headers: list[tuple[bytes, bytes]]) -> None:
+    headers = [*headers, (b"content-length", str(len(body)).encode())]
+    await send({"type": "http.response.start", "status": status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})

@@ -1,0 +1,102 @@
+"""Access control: with a token nothing answers without it; without one, only loopback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+from starlette.testclient import WebSocketDenialResponse
+
+from rdlnav.api import AppCfg, create_app
+from rdlnav.api.auth import COOKIE, session_value
+from tests.conftest import write_world
+
+TOKEN = "correct-horse-battery-staple"
+BEARER = {"Authorization": f"Bearer {TOKEN}"}
+
+
+@pytest.fixture
+def gated(tmp_path: Path) -> Iterator[TestClient]:
+    world = write_world(tmp_path)
+    cfg = AppCfg(world=str(world), db=tmp_path / "a.db", models_dir=tmp_path / "m", token=TOKEN)
+    with TestClient(create_app(cfg)) as c:
+        yield c
+
+
+@pytest.mark.parametrize(
+    "path", ["/api/health", "/api/state", "/api/jobs", "/openapi.json", "/docs", "/static/app.js"]
+)
+def test_every_route_needs_the_token(gated: TestClient, path: str) -> None:
+    r = gated.get(path)
+    assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
+    assert "Authorization: Bearer" in r.json()["detail"]
+    assert gated.get(path, headers={"Authorization": "Bearer wrong"}).status_code == 401
+    assert gated.get(path, headers=BEARER).status_code == 200
+
+
+def test_websockets_and_the_3d_view_refuse_without_the_token(gated: TestClient) -> None:
+    for path in ("/ws", "/viser"):
+        with pytest.raises(WebSocketDenialResponse) as denied:
+            with gated.websocket_connect(path):
+                pass
+        assert denied.value.status_code == 401
+    with gated.websocket_connect("/ws", headers=BEARER) as ws:
+        assert ws.receive_json()["type"] == "hello"
+
+
+def test_browser_logs_in_once_with_a_cookie(gated: TestClient) -> None:
+    page = gated.get("/eval?x=1", headers={"Accept": "text/html"}, follow_redirects=False)
+    assert page.status_code == 303 and page.headers["location"] == "/login?next=/eval%3Fx%3D1"
+    form = gated.get("/login?next=/eval")
+    assert form.status_code == 200 and 'name="token"' in form.text and 'value="/eval"' in form.text
+    wrong = gated.post("/login", data={"token": "nope", "next": "/eval"}, follow_redirects=False)
+    assert wrong.status_code == 401 and "wrong token" in wrong.text
+    assert COOKIE not in gated.cookies
+    ok = gated.post("/login", data={"token": TOKEN, "next": "/eval"}, follow_redirects=False)
+    assert ok.status_code == 303 and ok.headers["location"] == "/eval"
+    cookie = ok.headers["set-cookie"]
+    assert "HttpOnly" in cookie and "SameSite=Strict" in cookie and TOKEN not in cookie
+    assert gated.cookies[COOKIE] == session_value(TOKEN)
+    assert gated.get("/api/state").status_code == 200
+    assert gated.get("/eval").status_code == 200
+    with gated.websocket_connect("/ws") as ws:  # the cookie opens the WebSocket too
+        assert ws.receive_json()["type"] == "hello"
+    # An open redirect is not on offer.
+    evil = gated.post(
+        "/login", data={"token": TOKEN, "next": "//evil.example"}, follow_redirects=False
+    )
+    assert evil.headers["location"] == "/"
+    gated.get("/logout", follow_redirects=False)
+    gated.cookies.clear()
+    assert gated.get("/api/state").status_code == 401
+
+
+def test_serving_beyond_loopback_needs_a_token(tmp_path: Path) -> None:
+    env = {k: v for k, v in __import__("os").environ.items() if k != "RDLNAV_TOKEN"}
+    r = subprocess.run(
+        [sys.executable, "-m", "rdlnav.cli", "serve", "--host", "0.0.0.0", "--port", "1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
+    assert r.returncode == 2 and "needs an access token: set RDLNAV_TOKEN" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/api/models/..%2F..%2Fetc%2Fpasswd",
+        "/api/evaluations/..%2F..%2Fetc",
+        "/api/evaluations/..%2F..%2Fetc/figure.png",
+        "/api/worlds/..%2F..%2Fetc%2Fpasswd/geometry",
+        "/static/..%2F..%2Fpyproject.toml",
+    ],
+)
+def test_no_path_parameter_escapes_its_folder(gated: TestClient, path: str) -> None:
+    r = gated.get(path, headers=BEARER)
+    assert r.status_code == 404, (path, r.status_code, r.text[:200])
