@@ -84,8 +84,12 @@ def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
-        # Models and evaluations beside the test's database, never in the checkout's models/.
-        env=os.environ | {"RDLNAV_MODELS_DIR": str(db.parent / "models")},
+        # Models, evaluations and exports beside the test's database, never in the checkout.
+        env=os.environ
+        | {
+            "RDLNAV_MODELS_DIR": str(db.parent / "models"),
+            "RDLNAV_DATASETS_DIR": str(db.parent / "datasets"),
+        },
     )
     base = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 90

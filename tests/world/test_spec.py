@@ -38,6 +38,12 @@ def _bad(tmp_path: Path, old: str, new: str) -> Path:
             "finite",
         ),
         (
+            "seed = 1",
+            "seed = 1\npits = [" + ", ".join(["{x = 0, y = 0, radius = 1, depth = 1}"] * 501) + "]",
+            "terrain.pits",
+            "at most 500",
+        ),
+        (
             "size = [16.0, 16.0]\nresolution = 0.1",
             "size = [100.0, 100.0]\nresolution = 0.02",
             "terrain",
@@ -53,6 +59,15 @@ def test_bad_world_file_names_file_and_key(
         load_world_spec(path)
     message = str(err.value)
     assert str(path) in message and key in message and words in message
+
+
+def test_hostile_files_are_refused_before_parsing_runs_away(tmp_path: Path) -> None:
+    deep = write_world(tmp_path, text='name = "x"\nstuff = ' + "[" * 50_000 + "]" * 50_000)
+    with pytest.raises(WorldFileError, match="nested too deeply"):
+        load_world_spec(deep)
+    huge = write_world(tmp_path, text='name = "x"\n' + "# padding\n" * 200_000)
+    with pytest.raises(WorldFileError, match="a world file is at most 1048576 bytes"):
+        load_world_spec(huge)
 
 
 def test_invalid_toml_is_reported(tmp_path: Path) -> None:

@@ -5,12 +5,21 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, HTTPException, Request
+from fastapi import Depends, HTTPException, Path, Query, Request
+from pydantic import Field
 from sqlmodel import Session
 
 from rdlnav.live import LiveSession
 
-__all__ = ["DbDep", "LiveDep"]
+__all__ = ["MAX_ROW_ID", "DbDep", "FrameIndex", "LiveDep", "RowId", "RowIdItem", "RowIdQuery"]
+
+# Database integers are 64-bit: a larger number in a path or body would overflow the driver
+# (a 500), so the API refuses it as invalid input instead (a 422 naming the field).
+MAX_ROW_ID = 2**63 - 1
+RowId = Annotated[int, Path(ge=1, le=MAX_ROW_ID)]
+FrameIndex = Annotated[int, Path(ge=0, le=MAX_ROW_ID)]
+RowIdQuery = Annotated[int, Query(ge=0, le=MAX_ROW_ID)]
+RowIdItem = Annotated[int, Field(ge=1, le=MAX_ROW_ID)]
 
 
 def _live(request: Request) -> LiveSession:

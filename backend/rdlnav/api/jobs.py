@@ -13,7 +13,7 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 from sqlmodel import Session, select
 
-from rdlnav.api.deps import DbDep
+from rdlnav.api.deps import DbDep, RowId, RowIdQuery
 from rdlnav.data import JOB_ACTIVE, Job, JobEvent, JobPublic
 from rdlnav.evaluation import resolve_model
 from rdlnav.learning import ModelError, TrainCfg, list_models, load_record, parse_selector
@@ -125,12 +125,12 @@ def _job(db: Session, job_id: int) -> Job:
 
 
 @router.get("/jobs/{job_id}")
-def get_job(job_id: int, db: DbDep) -> JobPublic:
+def get_job(job_id: RowId, db: DbDep) -> JobPublic:
     return JobPublic.model_validate(_job(db, job_id), from_attributes=True)
 
 
 @router.post("/jobs/{job_id}/cancel")
-def cancel_job(job_id: int, db: DbDep, request: Request) -> JobPublic:
+def cancel_job(job_id: RowId, db: DbDep, request: Request) -> JobPublic:
     job = _job(db, job_id)
     if job.status not in JOB_ACTIVE:
         raise HTTPException(409, f"job {job_id} is already {job.status}")
@@ -140,7 +140,7 @@ def cancel_job(job_id: int, db: DbDep, request: Request) -> JobPublic:
 
 
 @router.get("/jobs/{job_id}/events")
-async def job_events(job_id: int, request: Request, after: int = 0) -> StreamingResponse:
+async def job_events(job_id: RowId, request: Request, after: RowIdQuery = 0) -> StreamingResponse:
     """Server-sent events: every progress/log event, then the job's final state."""
     engine = request.app.state.engine
     with Session(engine) as db:

@@ -16,7 +16,7 @@ from fastapi import APIRouter, HTTPException, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import Session, select
 
-from rdlnav.api.deps import DbDep
+from rdlnav.api.deps import MAX_ROW_ID, DbDep, FrameIndex, RowId, RowIdItem
 from rdlnav.api.routes import run_command
 from rdlnav.control import COMMANDS, ExpertController
 from rdlnav.data import Episode, Frame, LabelEdit
@@ -35,7 +35,7 @@ router = APIRouter(prefix="/api/episodes")
 
 class BulkRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    ids: list[int] = Field(min_length=1, max_length=10_000)
+    ids: list[RowIdItem] = Field(min_length=1, max_length=10_000)
     action: Literal["tag", "untag", "split", "delete", "restore"]
     value: str | None = Field(default=None, max_length=64)
 
@@ -43,8 +43,8 @@ class BulkRequest(BaseModel):
 class EditRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
     kind: Literal["command", "exclude", "include", "trim", "tag"]
-    start: int = Field(ge=0)
-    end: int = Field(ge=0)
+    start: int = Field(ge=0, le=MAX_ROW_ID)
+    end: int = Field(ge=0, le=MAX_ROW_ID)
     command: float | None = None
     tag: str | None = Field(default=None, max_length=64)
     author: str | None = Field(default=None, max_length=100)
@@ -135,7 +135,7 @@ def bulk(body: BulkRequest, db: DbDep) -> dict[str, Any]:
 
 
 @router.get("/{episode_id}/tracks")
-def tracks(episode_id: int, db: DbDep) -> dict[str, Any]:
+def tracks(episode_id: RowId, db: DbDep) -> dict[str, Any]:
     """Every per-frame track of an episode in one response (for the whole timeline)."""
     _episode(db, episode_id)
     cols = (
@@ -179,7 +179,10 @@ def tracks(episode_id: int, db: DbDep) -> dict[str, Any]:
 
 @router.get("/{episode_id}/frames/{index}/{image}")
 def frame_image(
-    episode_id: int, index: int, db: DbDep, image: Literal["rgb.jpg", "depth.png", "depth.jpg"]
+    episode_id: RowId,
+    index: FrameIndex,
+    db: DbDep,
+    image: Literal["rgb.jpg", "depth.png", "depth.jpg"],
 ) -> Response:
     """A frame's colour image, its lossless depth (16-bit PNG, mm) or a colour-mapped depth."""
     ep = _episode(db, episode_id)
@@ -204,7 +207,7 @@ def frame_image(
 
 
 @router.get("/{episode_id}/grid/{index}")
-def frame_grid(episode_id: int, index: int, db: DbDep, request: Request) -> dict[str, Any]:
+def frame_grid(episode_id: RowId, index: int, db: DbDep, request: Request) -> dict[str, Any]:
     """The frame's 96-value depth grid, and its reconstruction by the newest autoencoder."""
     _episode(db, episode_id)
     row = db.exec(
@@ -284,7 +287,7 @@ def _world(name: str):  # noqa: ANN202 (BuiltWorld)
 
 
 @router.get("/{episode_id}/expert")
-def expert_track(episode_id: int, db: DbDep) -> dict[str, Any]:
+def expert_track(episode_id: RowId, db: DbDep) -> dict[str, Any]:
     """The privileged expert's command for every frame, from the recorded poses."""
     ep = _episode(db, episode_id)
     world = _world(ep.world)
@@ -306,7 +309,7 @@ def expert_track(episode_id: int, db: DbDep) -> dict[str, Any]:
 
 
 @router.get("/{episode_id}/edits")
-def list_edits(episode_id: int, db: DbDep) -> list[dict[str, Any]]:
+def list_edits(episode_id: RowId, db: DbDep) -> list[dict[str, Any]]:
     _episode(db, episode_id)
     rows = db.exec(
         select(LabelEdit).where(LabelEdit.episode_id == episode_id).order_by(LabelEdit.id)
@@ -315,7 +318,7 @@ def list_edits(episode_id: int, db: DbDep) -> list[dict[str, Any]]:
 
 
 @router.post("/{episode_id}/edits", status_code=201)
-def create_edit(episode_id: int, body: EditRequest, db: DbDep) -> dict[str, Any]:
+def create_edit(episode_id: RowId, body: EditRequest, db: DbDep) -> dict[str, Any]:
     ep = _episode(db, episode_id)
     value: dict[str, Any] = {}
     if body.kind == "command":
@@ -340,7 +343,7 @@ def create_edit(episode_id: int, body: EditRequest, db: DbDep) -> dict[str, Any]
 
 
 @router.post("/{episode_id}/undo")
-def undo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
+def undo_edit(episode_id: RowId, db: DbDep) -> dict[str, Any]:
     _episode(db, episode_id)
     edit = undo(db, episode_id)
     if edit is None:
@@ -349,7 +352,7 @@ def undo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
 
 
 @router.post("/{episode_id}/redo")
-def redo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
+def redo_edit(episode_id: RowId, db: DbDep) -> dict[str, Any]:
     _episode(db, episode_id)
     edit = redo(db, episode_id)
     if edit is None:
@@ -358,7 +361,7 @@ def redo_edit(episode_id: int, db: DbDep) -> dict[str, Any]:
 
 
 @router.post("/{episode_id}/replay")
-async def replay(episode_id: int, db: DbDep, request: Request) -> dict[str, Any]:
+async def replay(episode_id: RowId, db: DbDep, request: Request) -> dict[str, Any]:
     """Replay the episode in the 3D view of the drive page, from its recorded poses."""
     ep = _episode(db, episode_id)
     rows = db.exec(

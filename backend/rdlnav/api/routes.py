@@ -10,7 +10,7 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
-from rdlnav.api.deps import DbDep, LiveDep
+from rdlnav.api.deps import DbDep, LiveDep, RowIdItem
 from rdlnav.api.schemas import (
     ControlRequest,
     DriveRequest,
@@ -23,7 +23,7 @@ from rdlnav.api.schemas import (
     WorldRequest,
 )
 from rdlnav.data import Episode
-from rdlnav.data.export import export_episodes
+from rdlnav.data.export import ExportError, export_episodes
 from rdlnav.learning import parse_selector
 from rdlnav.learning.dataset import SelectorError, select_episode_ids
 from rdlnav.live import DRIVERS, LiveSession, SessionError
@@ -148,7 +148,7 @@ def world_geometry(name: str) -> dict[str, Any]:
 class ExportRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
     format: Literal["lerobot", "hdf5"]
-    ids: list[int] | None = Field(default=None, max_length=100_000)
+    ids: list[RowIdItem] | None = Field(default=None, max_length=100_000)
     episodes: str | None = Field(default=None, max_length=500, description="a selector")
 
 
@@ -161,6 +161,15 @@ def export(body: ExportRequest, request: Request) -> dict[str, Any]:
     except SelectorError as e:
         raise HTTPException(422, f"episodes: {e}") from None
     stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
-    out = get_settings().datasets_dir / "exports" / f"{body.format}-{stamp}"
-    result = export_episodes(engine, episode_ids=ids, fmt=body.format, out=out)
+    base = get_settings().datasets_dir / "exports" / f"{body.format}-{stamp}"
+    out, n = base, 1
+    while out.exists():  # two exports within a second get folders of their own
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    try:
+        result = export_episodes(engine, episode_ids=ids, fmt=body.format, out=out)
+    except ExportError as e:
+        raise HTTPException(404, str(e)) from None
+    except OSError as e:
+        raise HTTPException(507, f"export to {out} failed: {e}") from None
     return vars(result)

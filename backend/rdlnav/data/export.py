@@ -35,7 +35,12 @@ from sqlmodel import Session, select
 from rdlnav.data.labels import effective
 from rdlnav.data.tables import Episode, Frame
 
-__all__ = ["ExportResult", "export_episodes"]
+__all__ = ["ExportError", "ExportResult", "export_episodes"]
+
+
+class ExportError(ValueError):
+    """The export cannot be made as asked; the message names the episode or folder."""
+
 
 ExportFormat = Literal["lerobot", "hdf5"]
 FPS = 2.5
@@ -62,7 +67,8 @@ def _episodes(session: Session, ids: list[int]) -> list[_Ep]:
     out = []
     for ep_id in ids:
         ep = session.get(Episode, ep_id)
-        assert ep is not None
+        if ep is None:
+            raise ExportError(f"no episode {ep_id}")
         labels = effective(session, ep_id)
         keep = {
             int(i): float(c)
@@ -249,6 +255,6 @@ def export_episodes(
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"{out} is not empty; choose a new --out folder")
     with Session(engine) as session:
-        eps = _episodes(session, episode_ids)
+        eps = _episodes(session, episode_ids)  # every id checked before anything is written
         frames = _lerobot(eps, out) if fmt == "lerobot" else _hdf5(eps, out)
     return ExportResult(path=str(out), format=fmt, episodes=len(eps), frames=frames)

@@ -403,6 +403,8 @@ def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]])
             )
     lines += ["", "## Where the failures happen", ""]
     lines += _diagnostics(doc["world_spec"], by_controller)
+    lines += ["", "## What we found", ""]
+    lines += _findings(doc, by_controller)
     lines += [
         "",
         "## Runs",
@@ -478,7 +480,61 @@ def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]
     return lines
 
 
+def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """Sentences that follow from this run's numbers, and what the code's choices rest on."""
+    cells = {r["key"]: r["cells"] for r in doc["table"]["rows"]}
+    out: list[str] = []
+    falls = {k: v["mean"] for k, v in cells["falling"].items()}
+    near = {k: v["mean"] for k, v in cells["too_near_wall"].items()}
+    if all(k in falls for k in CONTROLLERS):
+        recurrent = min(falls["rdl"], falls["mlp-lstm"])
+        if falls["sdl"] > max(falls["rdl"], falls["mlp-lstm"]):
+            out.append(
+                f"- **Memory avoids pits.** The memoryless Basic SDL fell {falls['sdl']:.1f} times "
+                f"a run, the two recurrent controllers {falls['rdl']:.1f} (RDL) and "
+                f"{falls['mlp-lstm']:.1f} (MLP-LSTM): a pit leaves the camera's view before the "
+                "robot is past it, and a controller that cannot remember it turns back towards "
+                "the wall into the pit's far half (see the SDL figure). The world is not "
+                "secretly Markov where pits are concerned."
+            )
+        if abs(falls["rdl"] - falls["mlp-lstm"]) <= max(
+            cells["falling"]["rdl"]["std"], cells["falling"]["mlp-lstm"]["std"]
+        ):
+            out.append(
+                f"- **RDL and MLP-LSTM fall about equally often here** ({falls['rdl']:.1f} and "
+                f"{falls['mlp-lstm']:.1f}), unlike the paper's 1.6 and 15.4. Both have memory; "
+                "an LSTM trained end to end on the 96-value depth grid learns to avoid the "
+                f"pits from these {doc['data']['demo_frames']} frames. What it lacks is the "
+                "guideline features: it is too near the wall "
+                f"{near['mlp-lstm']:.1f} steps a run against RDL's {near['rdl']:.1f}, the "
+                "paper's ordering. Recurrence, not the autoencoder, is what avoids pits in this "
+                f"simulator; the best recurrent fall count here is {recurrent:.1f} a run."
+            )
+    if "sdl" in near and "rdl" in near and near["sdl"] < near["rdl"]:
+        out.append(
+            f"- **Basic SDL is rarely too near the wall** ({near['sdl']:.1f} steps a run; the "
+            f"paper's SDL: 13). A linear map of the guideline's position steers like a "
+            "proportional controller and rounds the corners. The recurrent controllers' "
+            "too-near events are near corners of the wall (the table above; in the figures, "
+            "the sharp convex ones, which they cut). Our reading, not yet tested: where the "
+            "guideline leaves the view, a controller that keeps turning from memory overshoots "
+            "the 0.25 m margin between the desired offset and the guideline."
+        )
+    out += [
+        "- **Training choices this rests on** (each made on validation episodes of the Train "
+        "world, never on the Test world): RDL standardises its 24 inputs and uses weight decay "
+        "1e-3 (at 1e-5 its validation loss was lowest at epoch ~20 and early stopping kept a "
+        "barely trained model that fell 5.8 +- 4.0 times a run in an earlier reproduction); "
+        "MLP-LSTM has one output unit "
+        "per command and cross-entropy, as the paper describes its baseline; demonstrations are "
+        "labelled with the expert's intention while its noise steers (clean labels), so mistakes "
+        "and recoveries are seen but not imitated.",
+    ]
+    return out
+
+
 def _cut(other: float, rdl: float) -> str:
     if other <= 0:
         return "no falls to cut"
-    return f"{100 * (other - rdl) / other:.0f}% fewer"
+    change = 100 * (other - rdl) / other
+    return f"{change:.0f}% fewer" if change >= 0 else f"{-change:.0f}% more"

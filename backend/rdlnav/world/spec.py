@@ -76,9 +76,9 @@ class TerrainSpec(_Strict):
     roughness_scale: Annotated[float, Field(gt=0, le=20.0)] = 0.4
     smooth_band_m: Annotated[float, Field(ge=0, le=5.0)] = 0.9
     color: tuple[float, float, float] = (0.45, 0.37, 0.27)
-    hills: list[Hill] = []
-    holes: list[Circle] = []
-    pits: list[Circle] = []
+    hills: Annotated[list[Hill], Field(max_length=500)] = []
+    holes: Annotated[list[Circle], Field(max_length=2000)] = []
+    pits: Annotated[list[Circle], Field(max_length=500)] = []
 
     @field_validator("size")
     @classmethod
@@ -104,7 +104,9 @@ class RouteSpec(_Strict):
     Each vertex is [x, y] or [x, y, r]: r > 0 rounds that corner into an arc of radius r.
     """
 
-    points: list[tuple[Metres, Metres] | tuple[Metres, Metres, NonNegative]]
+    points: Annotated[
+        list[tuple[Metres, Metres] | tuple[Metres, Metres, NonNegative]], Field(max_length=2000)
+    ]
     wall_height: Annotated[float, Field(gt=0, le=5)] = 0.6
     wall_thickness: Annotated[float, Field(gt=0, le=2)] = 0.15
     wall_color: tuple[float, float, float] = (0.62, 0.62, 0.66)
@@ -170,7 +172,7 @@ class WorldSpec(_Strict):
     terrain: TerrainSpec
     route: RouteSpec
     guideline: GuidelineSpec = GuidelineSpec()
-    starts: Annotated[list[StartSpec], Field(min_length=1)]
+    starts: Annotated[list[StartSpec], Field(min_length=1, max_length=1000)]
     failures: FailureSpec = FailureSpec()
 
     @model_validator(mode="after")
@@ -212,12 +214,24 @@ def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
     raise WorldFileError(f"unknown world {str(world)!r}: known worlds in {worlds_dir} are {known}")
 
 
+MAX_WORLD_FILE_BYTES = 1 << 20  # the shipped worlds are ~5 KB; anything near this is hostile
+
+
 def load_world_spec(path: Path) -> WorldSpec:
     """Read and validate one world file; raises WorldFileError naming the file and key."""
     try:
+        size = path.stat().st_size
+        if size > MAX_WORLD_FILE_BYTES:
+            raise WorldFileError(
+                f"{path}: {size} bytes; a world file is at most {MAX_WORLD_FILE_BYTES} bytes"
+            )
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise WorldFileError(f"{path}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise WorldFileError(
+            f"{path}: not valid TOML: arrays or tables nested too deeply"
+        ) from None
     except (OSError, UnicodeDecodeError) as e:
         raise WorldFileError(f"{path}: cannot read: {e}") from None
     try:
