@@ -17,6 +17,9 @@ def test_compose_file_runs_the_app_with_volumes_and_health_check() -> None:
     mounts = {v.split(":")[1] for v in app["volumes"]}
     assert {"/app/datasets", "/app/models"} <= mounts
     assert "/api/health" in " ".join(app["healthcheck"]["test"])
+    # It listens on all interfaces in its container, so it must be given the access token.
+    assert app["environment"]["RDLNAV_TOKEN"].startswith("${RDLNAV_TOKEN:?")
+    assert "Bearer" in " ".join(app["healthcheck"]["test"])
     dockerfile = (ROOT / "Dockerfile").read_text()
     assert "libegl1" in dockerfile and "libgl1-mesa-dri" in dockerfile
     assert "torch==2.13.0" in dockerfile

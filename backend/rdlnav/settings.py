@@ -24,6 +24,8 @@ class Settings(BaseSettings):
     database_url: str | None = None
     # Required to serve on anything but loopback; then every request must carry it.
     token: str | None = None
+    # A Ray cluster (host:port of its head, or "auto") for evaluation runs; unset: local processes.
+    ray_address: str | None = None
 
     @property
     def default_db_path(self) -> Path:

@@ -72,3 +72,27 @@ def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path) -
         sim_dt = states[-1]["t"] - states[0]["t"]
         assert sim_dt > 3.0
     assert 0.9 < metrics["real_time_factor"] < 1.1
+
+
+def test_a_hundred_websocket_cycles_leak_no_tasks_or_threads(tmp_path: Path) -> None:
+    proc, base = start_server(db=tmp_path / "c.db", world=write_world(tmp_path))
+    url = base.replace("http", "ws") + "/ws"
+
+    async def cycles(n: int) -> None:
+        for _ in range(n):
+            async with websockets.connect(url) as ws:
+                assert json.loads(await ws.recv())["type"] == "hello"
+
+    try:
+        asyncio.run(cycles(5))  # warm up: first connections create lasting helpers
+        time.sleep(1.0)
+        before = get_json(f"{base}/api/metrics")
+        asyncio.run(cycles(100))
+        time.sleep(1.5)
+        after = get_json(f"{base}/api/metrics")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert after["tabs"] == 0
+    assert after["threads"] <= before["threads"], (before, after)
+    assert after["tasks"] <= before["tasks"], (before, after)

@@ -120,9 +120,17 @@ async def switch_world(body: WorldRequest, live: LiveDep) -> StatePublic:
 
 
 @router.get("/metrics")
-def metrics(request: Request, live: LiveDep) -> dict[str, float | int | None]:
-    """Live performance figures: real-time factor, viewer pose updates, overrun ticks."""
+async def metrics(request: Request, live: LiveDep) -> dict[str, float | int | None]:
+    """Live figures: real-time factor, viewer pose updates, overrun ticks, tabs, and the
+    server's threads, asyncio tasks and resident memory (what a leak would grow)."""
+    import asyncio
+    import resource
+    import threading
+
     return {
+        "threads": threading.active_count(),
+        "tasks": len(asyncio.all_tasks()),
+        "max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "real_time_factor": live.state.get("real_time_factor"),
         "viewer_updates_per_s": round(request.app.state.streamer.updates_per_s, 2),
         "tick_overruns": live.tick_overruns,

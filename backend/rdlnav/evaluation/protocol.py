@@ -98,6 +98,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "events": events,
         "path": path,
         "wall_s": round(time.perf_counter() - t0, 2),
+        "pid": os.getpid(),  # which process ran it (local pool or a Ray worker)
     }
 
 
@@ -115,8 +116,16 @@ def run_many(
     """Run every spec, `workers` at a time in spawned processes; results in spec order.
 
     With one worker the runs go one after another in this process (no pool to start, and the
-    only choice inside a daemonic job process).
+    only choice inside a daemonic job process). With RDLNAV_RAY_ADDRESS set, each run is one
+    task on that Ray cluster instead (`workers` is then the cluster's business).
     """
+    from rdlnav.settings import get_settings
+
+    address = get_settings().ray_address
+    if address:
+        from rdlnav.evaluation.ray_runs import run_on_ray
+
+        return run_on_ray(specs, address=address, on_done=on_done)
     workers = workers or default_workers(len(specs))
     results: list[dict[str, Any] | None] = [None] * len(specs)
     if workers <= 1 or len(specs) <= 1:
