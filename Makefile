@@ -16,12 +16,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# Mesa's EGL for headless rendering, and Chromium for the browser tests; installed only where
-# missing (needs root; Playwright drives Debian's chromium, it downloads no browser).
+# Mesa's EGL for headless rendering, Chromium for the browser tests and PostgreSQL for the
+# database tests (each test starts a private server); installed only where missing (needs
+# root; Playwright drives Debian's chromium, it downloads no browser).
 system-deps:
 	@missing=""; \
 	ldconfig -p | grep -q 'libEGL.so.1' || missing="$$missing libegl1 libgl1-mesa-dri libgles2"; \
 	test -x /usr/bin/chromium || missing="$$missing chromium"; \
+	ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1 || missing="$$missing postgresql"; \
 	if [ -n "$$missing" ]; then apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; fi
 

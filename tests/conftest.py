@@ -103,7 +103,7 @@ def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]
     raise AssertionError("rdlnav serve did not become healthy")
 
 
-def record_demos(db: Path, world_path: Path) -> None:
+def record_demos(db: Path | str, world_path: Path) -> None:
     """Two noisy-expert episodes tagged demo and one random drive, 40 steps each."""
     from rdlnav.control import ExpertCfg, ExpertController, RandomWalkController, rollout
     from rdlnav.data import Recorder, make_engine
@@ -131,15 +131,16 @@ def record_demos(db: Path, world_path: Path) -> None:
 
 
 @pytest.fixture
-def app_client(tmp_path: Path) -> Iterator[TestClient]:
-    """The app in-process on the tiny world, with record_demos' episodes in its database."""
+def app_client(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
+    """The app in-process on the tiny world, with record_demos' episodes in its database
+    (each test twice: on SQLite and on PostgreSQL)."""
     from fastapi.testclient import TestClient
 
     from rdlnav.api import AppCfg, create_app
 
     world = write_world(tmp_path)
-    record_demos(tmp_path / "j.db", world)
-    app = create_app(AppCfg(world=str(world), db=tmp_path / "j.db", models_dir=tmp_path / "m"))
+    record_demos(db_url, world)
+    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
         yield c
 
@@ -152,3 +153,57 @@ def wait_job(client: TestClient, job_id: int, statuses: set[str], timeout: float
             return job
         time.sleep(0.3)
     raise AssertionError(f"job {job_id} stayed {job['status']}")
+
+
+# -- databases: every data-layer and API test runs on SQLite and on a real PostgreSQL ----------
+
+
+def _pg_bin() -> Path | None:
+    found = sorted(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))
+    return found[-1].parent if found else None
+
+
+@pytest.fixture(scope="session")
+def postgres() -> Iterator[str]:
+    """A private PostgreSQL server on a loopback port for the session; yields its base URL."""
+    import pwd
+    import shutil
+    import tempfile
+
+    bin_dir = _pg_bin()
+    if bin_dir is None:
+        pytest.fail("PostgreSQL is not installed (`make test` installs Debian's postgresql)")
+    root = Path(tempfile.mkdtemp(prefix="rdlnav-pg-"))
+    as_pg: list[str] = []
+    if os.geteuid() == 0:  # the server refuses to run as root
+        pg = pwd.getpwnam("postgres")
+        os.chown(root, pg.pw_uid, pg.pw_gid)
+        as_pg = ["runuser", "-u", "postgres", "--"]
+    data, port = root / "data", free_port()
+    run = lambda *a: subprocess.run([*as_pg, *a], check=True, capture_output=True, timeout=120)  # noqa: E731
+    run(str(bin_dir / "initdb"), "-D", str(data), "-A", "trust", "-U", "rdlnav", "--no-sync")
+    opts = f"-p {port} -k {root} -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=200"
+    run(
+        str(bin_dir / "pg_ctl"), "-D", str(data), "-o", opts, "-l", str(root / "log"), "-w", "start"
+    )
+    try:
+        yield f"postgresql+psycopg://rdlnav@127.0.0.1:{port}"
+    finally:
+        run(str(bin_dir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop")
+        shutil.rmtree(root, ignore_errors=True)
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """A fresh, empty database: a SQLite file, or a new database on the session's PostgreSQL."""
+    if request.param == "sqlite":
+        return str(tmp_path / "test.db")
+    import uuid
+
+    import psycopg
+
+    base = request.getfixturevalue("postgres")
+    name = f"t_{uuid.uuid4().hex[:16]}"
+    with psycopg.connect(base.replace("+psycopg", "") + "/postgres", autocommit=True) as c:
+        c.execute(f"create database {name}")
+    return f"{base}/{name}"

@@ -1,4 +1,4 @@
-"""An app on a tiny world and a temporary SQLite file, with its lifespan running."""
+"""An app on a tiny world and a fresh database (SQLite or PostgreSQL), its lifespan running."""
 
 from __future__ import annotations
 
@@ -14,10 +14,12 @@ from tests.conftest import write_world
 
 
 @pytest.fixture
-def client(tmp_path: Path) -> Iterator[TestClient]:
+def client(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
+    """Every test using it runs twice: on a SQLite file and on PostgreSQL."""
     world = write_world(tmp_path)
-    app = create_app(AppCfg(world=str(world), db=tmp_path / "app.db"))
+    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
+        c.app_state = app.state  # type: ignore[attr-defined]
         yield c
 
 

@@ -17,15 +17,15 @@ from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
-def lab(tmp_path: Path) -> Iterator[tuple[TestClient, Path]]:
+def lab(tmp_path: Path, db_url: str) -> Iterator[tuple[TestClient, str]]:
     world = write_world(tmp_path)
-    record_demos(tmp_path / "l.db", world)
-    app = create_app(AppCfg(world=str(world), db=tmp_path / "l.db", models_dir=tmp_path / "m"))
+    record_demos(db_url, world)
+    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
-        yield c, tmp_path / "l.db"
+        yield c, db_url
 
 
-def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, Path]) -> None:
+def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, str]) -> None:
     client, db = lab
     before = client.get("/api/episodes/1/tracks").json()
     assert before["command"] == before["recorded"] and all(before["included"])
@@ -61,7 +61,7 @@ def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, P
     assert [e["dropped"] for e in edits] == [False, False, True, False]
 
 
-def test_bad_edits_name_the_field(lab: tuple[TestClient, Path]) -> None:
+def test_bad_edits_name_the_field(lab: tuple[TestClient, str]) -> None:
     client, _ = lab
     r = client.post(
         "/api/episodes/1/edits", json={"kind": "command", "start": 0, "end": 99, "command": 30}
@@ -80,7 +80,7 @@ def test_bad_edits_name_the_field(lab: tuple[TestClient, Path]) -> None:
     assert client.post("/api/episodes/1/undo").status_code == 409
 
 
-def test_table_bulk_tag_split_and_soft_delete(lab: tuple[TestClient, Path]) -> None:
+def test_table_bulk_tag_split_and_soft_delete(lab: tuple[TestClient, str]) -> None:
     client, _ = lab
     rows = client.get("/api/episodes/table").json()
     assert [r["id"] for r in rows] == [3, 2, 1]
@@ -98,7 +98,7 @@ def test_table_bulk_tag_split_and_soft_delete(lab: tuple[TestClient, Path]) -> N
     assert r.status_code == 422
 
 
-def test_frame_images(lab: tuple[TestClient, Path]) -> None:
+def test_frame_images(lab: tuple[TestClient, str]) -> None:
     client, _ = lab
     rgb = client.get("/api/episodes/1/frames/3/rgb.jpg")
     assert rgb.status_code == 200 and rgb.content[:2] == b"\xff\xd8"
@@ -109,7 +109,7 @@ def test_frame_images(lab: tuple[TestClient, Path]) -> None:
     assert arr.size > 1000
 
 
-def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> None:
+def test_training_reports_the_edited_labels(lab: tuple[TestClient, str], tmp_path: Path) -> None:
     from rdlnav.learning import AutoencoderCfg, TrainCfg, train
 
     client, db = lab
@@ -120,7 +120,7 @@ def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> Non
     rec = train(
         TrainCfg(controller="sdl", episodes="tag=demo", autoencoder=AutoencoderCfg(epochs=2)),
         engine=make_engine(db),
-        models_dir=db.parent / "m2",
+        models_dir=tmp_path / "m2",
     )
     m = rec.metrics
     assert m["excluded_frames"] == 10 and m["train_frames"] + m["val_frames"] == 70
@@ -128,7 +128,7 @@ def test_training_reports_the_edited_labels(lab: tuple[TestClient, Path]) -> Non
     assert m["relabelled_frames"] == sum(1 for c in recorded if c != -20)
 
 
-def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
+def test_grid_and_reconstruction(lab: tuple[TestClient, str], tmp_path: Path) -> None:
     from rdlnav.learning import AutoencoderCfg, TrainCfg, train
 
     client, db = lab
@@ -138,13 +138,13 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, Path]) -> None:
     train(
         TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
         engine=make_engine(db),
-        models_dir=db.parent / "m",
+        models_dir=tmp_path / "m",
     )
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
 
 
-def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, Path]) -> None:
+def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, str]) -> None:
     import time
 
     client, _ = lab

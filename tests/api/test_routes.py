@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import sqlite3
 import time
 
 from fastapi.testclient import TestClient
+from sqlmodel import Session, func, select
 
+from rdlnav.data import Frame
 from rdlnav.sim import FAILURE_KEYS
 from tests.api.conftest import wait_for
 
@@ -32,9 +33,9 @@ def test_expert_drive_records_frames_in_sqlite(client: TestClient, tmp_path) -> 
     listed = client.get("/api/episodes").json()
     assert listed[0]["id"] == ep["episode_id"] and listed[0]["frames"] == stopped["frames"]
     assert listed[0]["status"] == "complete" and listed[0]["operator"] == "ada"
-    with sqlite3.connect(tmp_path / "app.db") as db:
-        n = db.execute("select count(*) from frame where episode_id=?", (ep["episode_id"],))
-        assert n.fetchone()[0] == stopped["frames"]
+    with Session(client.app_state.engine) as db:  # type: ignore[attr-defined]
+        n = db.exec(select(func.count()).where(Frame.episode_id == ep["episode_id"])).one()
+    assert n == stopped["frames"]
 
 
 def test_recording_start_without_body(client: TestClient) -> None:

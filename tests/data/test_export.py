@@ -18,8 +18,8 @@ from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
-def db(tmp_path: Path) -> Path:
-    path = tmp_path / "e.db"
+def db(tmp_path: Path, db_url: str) -> str:
+    path = db_url
     record_demos(path, write_world(tmp_path))
     with Session(make_engine(path)) as s:
         add_edit(
@@ -47,13 +47,13 @@ def db(tmp_path: Path) -> Path:
     return path
 
 
-def _expected(db: Path, episode_id: int) -> np.ndarray:
+def _expected(db: str, episode_id: int) -> np.ndarray:
     with Session(make_engine(db)) as s:
         labels = effective(s, episode_id)
     return labels.command[labels.included]
 
 
-def test_lerobot_export_round_trip(db: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+def test_lerobot_export_round_trip(db: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "lr"
     assert (
         main(
@@ -84,7 +84,7 @@ def test_lerobot_export_round_trip(db: Path, tmp_path: Path, capsys: pytest.Capt
     assert main(["export", "--format", "lerobot", "--db", str(db), "--out", str(out)]) == 2
 
 
-def test_hdf5_export_round_trip(db: Path, tmp_path: Path) -> None:
+def test_hdf5_export_round_trip(db: str, tmp_path: Path) -> None:
     out = tmp_path / "h5"
     assert (
         main(

@@ -19,8 +19,8 @@ from rdlnav.data import Episode, Frame, Recorder, make_engine, mark_interrupted
 from rdlnav.sim import Simulation
 
 
-def test_frames_round_trip(tiny_world, tmp_path: Path) -> None:  # noqa: ANN001
-    engine = make_engine(tmp_path / "r.db")
+def test_frames_round_trip(tiny_world, db_url: str) -> None:  # noqa: ANN001
+    engine = make_engine(db_url)
     sim = Simulation(tiny_world)
     rec = Recorder(engine)
     ep_id = rec.start(world="tiny", driver="expert", control_period_s=0.4, tags=["t"])

@@ -57,7 +57,8 @@ def create_app(cfg: AppCfg) -> FastAPI:
         stale = mark_interrupted_jobs(engine)
         if stale:
             log.warning("jobs left running by a stopped server marked interrupted: %s", stale)
-        executor = LocalExecutor(engine, db_url=str(engine.url), models_dir=models_dir)
+        db_url = engine.url.render_as_string(hide_password=False)  # workers connect too
+        executor = LocalExecutor(engine, db_url=db_url, models_dir=models_dir)
         executor.start()
         viser_port = cfg.viser_port or free_port()
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL

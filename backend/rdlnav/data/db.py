@@ -7,12 +7,15 @@ import socket
 from datetime import UTC, datetime
 from pathlib import Path
 
-from sqlalchemy import Engine, event
-from sqlmodel import Session, SQLModel, create_engine, select
+from sqlalchemy import Engine, event, inspect
+from sqlmodel import Session, create_engine, select
 
 from rdlnav.data.tables import Episode
 
-__all__ = ["make_engine", "mark_interrupted", "sqlite_url"]
+__all__ = ["make_engine", "mark_interrupted", "migrate", "sqlite_url"]
+
+MIGRATIONS = Path(__file__).with_name("migrations")
+FIRST_REVISION = "0001"
 
 
 def sqlite_url(path: Path) -> str:
@@ -42,8 +45,38 @@ def make_engine(url_or_path: str | Path) -> Engine:
     )
     if url.startswith("sqlite"):
         event.listen(engine, "connect", _sqlite_pragmas)
-    SQLModel.metadata.create_all(engine)
+    migrate(engine)
     return engine
+
+
+def _alembic_config():  # noqa: ANN202 (alembic.config.Config)
+    from alembic.config import Config
+
+    cfg = Config()
+    cfg.set_main_option("script_location", str(MIGRATIONS))
+    return cfg
+
+
+def migrate(engine: Engine) -> None:
+    """Bring the schema to the newest migration (Alembic, the same scripts for every engine).
+
+    A database made before migrations existed (tables but no alembic_version) is stamped with
+    the first revision, whose schema it has, and upgraded from there.
+    """
+    from alembic import command
+    from alembic.runtime.migration import MigrationContext
+    from alembic.script import ScriptDirectory
+
+    cfg = _alembic_config()
+    head = ScriptDirectory.from_config(cfg).get_current_head()
+    with engine.begin() as conn:
+        if MigrationContext.configure(conn).get_current_revision() == head:
+            return  # the common case: nothing to do, and no script is run
+        cfg.attributes["connection"] = conn
+        tables = set(inspect(conn).get_table_names())
+        if "episode" in tables and "alembic_version" not in tables:
+            command.stamp(cfg, FIRST_REVISION)
+        command.upgrade(cfg, "head")
 
 
 def _alive(pid: int) -> bool:
