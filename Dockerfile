@@ -14,7 +14,7 @@ COPY frontend ./frontend
 COPY worlds ./worlds
 # The CPU build of torch: a plain `pip install torch` pulls a multi-GB CUDA build.
 RUN pip install --no-cache-dir torch==2.13.0 --extra-index-url https://download.pytorch.org/whl/cpu \
- && pip install --no-cache-dir -e .
+ && pip install --no-cache-dir -e '.[scale]'
 
 EXPOSE 8000
 CMD ["rdlnav", "serve", "--host", "0.0.0.0", "--port", "8000"]

@@ -3,6 +3,8 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The Compose Specification's JSON schema, as Debian's docker-compose ships it (no engine needed).
+COMPOSE_SPEC := /usr/lib/python3/dist-packages/compose/config/compose_spec.json
 
 .PHONY: install run test lint bench system-deps
 
@@ -16,14 +18,16 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# Mesa's EGL for headless rendering, Chromium for the browser tests and PostgreSQL for the
-# database tests (each test starts a private server); installed only where missing (needs
-# root; Playwright drives Debian's chromium, it downloads no browser).
+# Mesa's EGL for headless rendering, Chromium for the browser tests, PostgreSQL for the
+# database tests (each test session starts a private server) and docker-compose for validating
+# docker-compose.yml; installed only where missing (needs root; Playwright drives Debian's
+# chromium, it downloads no browser).
 system-deps:
 	@missing=""; \
 	ldconfig -p | grep -q 'libEGL.so.1' || missing="$$missing libegl1 libgl1-mesa-dri libgles2"; \
 	test -x /usr/bin/chromium || missing="$$missing chromium"; \
 	ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1 || missing="$$missing postgresql"; \
+	test -f $(COMPOSE_SPEC) || missing="$$missing docker-compose"; \
 	if [ -n "$$missing" ]; then apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; fi
 

@@ -18,6 +18,7 @@ function send(msg) {
 }
 
 function say(text) { $("message").textContent = text; }
+let lastError = null;
 
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
@@ -28,7 +29,11 @@ function connect() {
   };
   ws.onmessage = (ev) => {
     const msg = JSON.parse(ev.data);
-    if (msg.type === "state") onState(msg);
+    if (msg.type === "state") {
+      onState(msg);
+      if (msg.error && msg.error !== lastError) say(msg.error);  // e.g. a recording the disk refused
+      lastError = msg.error;
+    }
     else if (msg.type === "frame") onFrame(msg);
     else if (msg.type === "error") say(msg.error);
     else if (msg.type === "ok") onOk(msg);

@@ -57,16 +57,23 @@ def tiny_world(tiny_world_path: Path):  # noqa: ANN201
     return load_world(tiny_world_path)
 
 
-def get_json(url: str, method: str = "GET", body: dict | None = None) -> dict:
+def get_json(
+    url: str, method: str = "GET", body: dict | None = None, headers: dict | None = None
+) -> dict:
     data = json.dumps(body).encode() if body is not None else None
     req = urllib.request.Request(
-        url, data=data, method=method, headers={"Content-Type": "application/json"}
+        url,
+        data=data,
+        method=method,
+        headers={"Content-Type": "application/json"} | (headers or {}),
     )
     with urllib.request.urlopen(req, timeout=10) as r:
         return json.loads(r.read())
 
 
-def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]:
+def start_server(
+    *, db: Path, world: Path | str, token: str | None = None
+) -> tuple[subprocess.Popen, str]:
     """`rdlnav serve` in a child process on a free loopback port, once it is healthy."""
     port = free_port()
     proc = subprocess.Popen(
@@ -89,13 +96,15 @@ def start_server(*, db: Path, world: Path | str) -> tuple[subprocess.Popen, str]
         | {
             "RDLNAV_MODELS_DIR": str(db.parent / "models"),
             "RDLNAV_DATASETS_DIR": str(db.parent / "datasets"),
-        },
+        }
+        | ({"RDLNAV_TOKEN": token} if token else {}),
     )
     base = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:
         try:
-            if get_json(f"{base}/api/health")["simulation"]:
+            headers = {"Authorization": f"Bearer {token}"} if token else {}
+            if get_json(f"{base}/api/health", headers=headers)["simulation"]:
                 return proc, base
         except OSError:
             time.sleep(0.3)

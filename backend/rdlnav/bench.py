@@ -178,6 +178,72 @@ def _teleop_figures(world_name: str, trials: int) -> dict:
     }
 
 
+async def _soak(base: str, seconds: float, tabs: int) -> list[dict]:
+    """One driver holding the seat and `tabs` watchers for `seconds`; metrics every 5 s."""
+    import asyncio
+    import urllib.request
+
+    import websockets
+
+    url = base.replace("http", "ws") + "/ws"
+    end = time.monotonic() + seconds
+    samples: list[dict] = []
+
+    async def driver() -> None:
+        async with websockets.connect(url) as ws:
+            await ws.send(json.dumps({"type": "seat", "take": True}))
+            await ws.send(json.dumps({"type": "action", "action": "start"}))
+            k = 0
+            while time.monotonic() < end:
+                key = "left" if k % 2 == 0 else "right"
+                await ws.send(json.dumps({"type": "key", "key": key, "down": (k // 2) % 2 == 0}))
+                for _ in range(3):  # the heartbeat, well inside the 1 s dead-man
+                    await ws.send(json.dumps({"type": "ping"}))
+                    await asyncio.sleep(0.3)
+                k += 1
+                with contextlib.suppress(asyncio.TimeoutError):
+                    while True:  # drain what arrived meanwhile
+                        await asyncio.wait_for(ws.recv(), 0.001)
+
+    async def watcher() -> None:
+        async with websockets.connect(url, max_size=None) as ws:
+            while time.monotonic() < end:
+                with contextlib.suppress(asyncio.TimeoutError):
+                    await asyncio.wait_for(ws.recv(), 1.0)
+
+    def metrics() -> dict:
+        with urllib.request.urlopen(f"{base}/api/metrics", timeout=10) as r:
+            return json.loads(r.read())
+
+    async def sampler() -> None:
+        while time.monotonic() < end:
+            await asyncio.sleep(5)
+            samples.append(await asyncio.to_thread(metrics))
+
+    await asyncio.gather(driver(), *(watcher() for _ in range(tabs)), sampler())
+    return samples
+
+
+def _soak_figures(world_name: str, seconds: float, tabs: int = 10) -> dict:
+    """Ten watching tabs and a driver: does the simulation stay real time, memory flat?"""
+    import asyncio
+
+    with tempfile.TemporaryDirectory() as tmp, _server(world_name, Path(tmp) / "s.db") as base:
+        samples = asyncio.run(_soak(base, seconds, tabs))
+    rtf = [s["real_time_factor"] for s in samples if s["real_time_factor"] is not None]
+    rss = [s["rss_mb"] for s in samples]
+    settled = rss[len(rss) // 4 :] or rss  # after start-up allocations
+    return {
+        "soak_seconds": seconds,
+        "soak_tabs": max(s["tabs"] for s in samples),
+        "soak_real_time_factor_min": min(rtf),
+        "soak_real_time_factor_mean": sum(rtf) / len(rtf),
+        "soak_rss_mb_first_quarter_end": settled[0],
+        "soak_rss_mb_end": rss[-1],
+        "soak_threads_end": samples[-1]["threads"],
+    }
+
+
 def _learning_figures(world_name: str, frames: int) -> dict:
     """Autoencoder + RDL training time on `frames` noisy-expert frames, and inference latency."""
     from rdlnav.control import ExpertCfg, ExpertController, rollout
@@ -273,9 +339,28 @@ def _labeler_figures(world_name: str, frames: int, samples: int = 200) -> dict:
 
 
 def run_benchmarks(
-    *, world: str, steps: int, as_json: bool, trials: int = 20, learning_frames: int = 5640
+    *,
+    world: str,
+    steps: int,
+    as_json: bool,
+    trials: int = 20,
+    learning_frames: int = 5640,
+    soak_s: float = 0,
 ) -> int:
     """Run the benchmarks and print them; returns the process exit code."""
+    if soak_s:
+        soak = _soak_figures(world, soak_s)
+        if as_json:
+            print(json.dumps(soak))
+        else:
+            print(
+                f"soak: {soak['soak_tabs']} tabs (10 watchers and a driver) for "
+                f"{soak_s:.0f} s: real-time factor min {soak['soak_real_time_factor_min']:.2f}, "
+                f"mean {soak['soak_real_time_factor_mean']:.2f} (goal >= 0.9); resident memory "
+                f"{soak['soak_rss_mb_first_quarter_end']:.0f} MB after the first quarter, "
+                f"{soak['soak_rss_mb_end']:.0f} MB at the end (goal: flat)"
+            )
+        return 0
     sim = _sim_figures(world, steps)
     rec = _recorder_figures(world, min(steps, 200))
     tele = _teleop_figures(world, trials)

@@ -315,7 +315,11 @@ def _bench(args: argparse.Namespace) -> int:
     from rdlnav.bench import run_benchmarks
 
     return run_benchmarks(
-        world=args.world, steps=args.steps, as_json=args.json, learning_frames=args.learning_frames
+        world=args.world,
+        steps=args.steps,
+        as_json=args.json,
+        learning_frames=args.learning_frames,
+        soak_s=args.soak,
     )
 
 
@@ -456,6 +460,13 @@ def _parser() -> argparse.ArgumentParser:
         type=int,
         default=5640,
         help="noisy-expert frames for the training benchmark (0 skips it)",
+    )
+    bench.add_argument(
+        "--soak",
+        type=float,
+        default=0,
+        metavar="SECONDS",
+        help="instead: 10 watching tabs and a driver for SECONDS (RELIABILITY.md uses 300)",
     )
     bench.add_argument("--json", action="store_true")
     return p

@@ -96,3 +96,44 @@ def test_a_hundred_websocket_cycles_leak_no_tasks_or_threads(tmp_path: Path) -> 
     assert after["tabs"] == 0
     assert after["threads"] <= before["threads"], (before, after)
     assert after["tasks"] <= before["tasks"], (before, after)
+
+
+def test_a_full_disk_stops_the_recording_not_the_simulation(tmp_path: Path) -> None:
+    """SQLite's max_page_count makes the database full, as a full disk would."""
+    from fastapi.testclient import TestClient
+    from sqlalchemy import event
+    from sqlmodel import Session
+
+    from rdlnav.api import AppCfg, create_app
+    from rdlnav.data import Episode
+
+    db, world = tmp_path / "full.db", write_world(tmp_path)
+    app = create_app(AppCfg(world=str(world), db=db, models_dir=tmp_path / "m"))
+    with TestClient(app) as client:
+        client.post("/api/drive", json={"driver": "expert"})
+        episode = client.post("/api/recording/start").json()["episode_id"]
+        time.sleep(1.5)  # some frames committed
+        engine = app.state.engine
+
+        @event.listens_for(engine, "connect")
+        def _full(dbapi_conn, _record) -> None:  # noqa: ANN001
+            pages = dbapi_conn.execute("pragma page_count").fetchone()[0]
+            dbapi_conn.execute(f"pragma max_page_count = {pages}")
+
+        engine.dispose()  # new connections: the database is now full
+        deadline = time.monotonic() + 15
+        while client.get("/api/state").json()["recording"] is not None:
+            assert time.monotonic() < deadline, "the recording never noticed the full disk"
+            time.sleep(0.2)
+        state = client.get("/api/state").json()
+        t0 = state["t"]
+        time.sleep(1.0)
+        after = client.get("/api/state").json()
+        event.remove(engine, "connect", _full)
+        engine.dispose()
+        with Session(engine) as s:
+            ep = s.get(Episode, episode)
+            status, frames = ep.status, ep.frames
+    assert "database or disk is full" in state["error"] and f"episode {episode}" in state["error"]
+    assert after["t"] > t0 + 0.5 and after["driving"], "the simulation goes on"
+    assert status == "interrupted" and frames >= 2, "committed frames are kept"

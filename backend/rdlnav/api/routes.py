@@ -119,6 +119,17 @@ async def switch_world(body: WorldRequest, live: LiveDep) -> StatePublic:
     return StatePublic.model_validate(live.state)
 
 
+def _rss_mb() -> float | None:
+    """Resident memory now (Linux), in MB; None where /proc is not there."""
+    import os
+
+    try:
+        pages = int(open("/proc/self/statm").read().split()[1])  # noqa: SIM115
+    except (OSError, IndexError, ValueError):
+        return None
+    return round(pages * os.sysconf("SC_PAGE_SIZE") / 2**20, 1)
+
+
 @router.get("/metrics")
 async def metrics(request: Request, live: LiveDep) -> dict[str, float | int | None]:
     """Live figures: real-time factor, viewer pose updates, overrun ticks, tabs, and the
@@ -130,6 +141,7 @@ async def metrics(request: Request, live: LiveDep) -> dict[str, float | int | No
     return {
         "threads": threading.active_count(),
         "tasks": len(asyncio.all_tasks()),
+        "rss_mb": _rss_mb(),
         "max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "real_time_factor": live.state.get("real_time_factor"),
         "viewer_updates_per_s": round(request.app.state.streamer.updates_per_s, 2),

@@ -88,3 +88,6 @@ class StatePublic(BaseModel):
     failures: dict[str, int]
     real_time_factor: float | None
     t: float
+    error: str | None = Field(
+        default=None, description="what went wrong last, e.g. a recording the disk refused"
+    )

@@ -16,6 +16,7 @@ that. Releasing a key takes effect at the next step, so a turn once begun is nev
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import queue
@@ -32,7 +33,7 @@ from sqlalchemy import Engine, delete
 from sqlmodel import Session
 
 from rdlnav.control import Controller, ExpertController, RandomWalkController
-from rdlnav.data import Episode, Frame, Recorder
+from rdlnav.data import Episode, Frame, Recorder, RecorderError
 from rdlnav.learning import LearnedController, ModelError, load_controller
 from rdlnav.live import commands as cmd
 from rdlnav.live.keyboard import KeyboardController
@@ -339,6 +340,7 @@ class LiveSession:
         if self.recorder.recording:
             raise SessionError(f"already recording episode {self.recorder.episode_id}")
         assert self.world is not None
+        self._error = None  # a new recording: an earlier recording's failure is history
         return self.recorder.start(
             world=self.world.spec.name,
             driver=self.driver_name,
@@ -412,7 +414,10 @@ class LiveSession:
         self.steps += 1
         self.counts.add(obs.failures)
         if self.recorder.recording:
-            self.recorder.add(obs, command)
+            try:
+                self.recorder.add(obs, command)
+            except RecorderError as e:
+                self._recording_failed(self.recorder, e)
         if human:
             if not self.interventions.recording:
                 assert self.world is not None
@@ -423,9 +428,30 @@ class LiveSession:
                     tags=["intervention", self.driver_name],
                     notes=f"takeover while {self.driver_name} drove",
                 )
-            self.interventions.add(obs, command)
+            try:
+                self.interventions.add(obs, command)
+            except RecorderError as e:
+                self._recording_failed(self.interventions, e)
         else:
             self._end_intervention()
+
+    def _recording_failed(self, recorder: Recorder, error: RecorderError) -> None:
+        """A write was refused (a full or read-only disk): stop that recording, keep driving.
+
+        The frames committed before the failure stay, in an episode marked interrupted; the
+        simulation goes on, and the page and the log say what happened, once.
+        """
+        ep_id = recorder.episode_id
+        with contextlib.suppress(Exception):  # closing the episode may be refused too
+            recorder.stop("interrupted")
+        cause = error.__cause__ or error
+        cause = getattr(cause, "orig", None) or cause  # the driver's words, not the whole SQL
+        self._error = (
+            f"recording of episode {ep_id} stopped: the database refused a write ({cause}); "
+            "the frames written before it are kept, the episode is marked interrupted. Is the "
+            "disk full or read-only?"
+        )
+        log.error("%s", self._error)
 
     # -- publishing ------------------------------------------------------------------------------
 

@@ -1,0 +1,42 @@
+"""With a token, a real browser logs in once and then drives: the page, the teleop WebSocket
+and the 3D view's channel all open with the cookie."""
+
+from __future__ import annotations
+
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import sync_playwright
+
+from tests.conftest import start_server, write_world
+from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+
+TOKEN = "a-long-secret-for-the-browser-test"
+
+
+def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path) -> None:
+    proc, base = start_server(db=tmp_path / "lg.db", world=write_world(tmp_path), token=TOKEN)
+    try:
+        with pytest.raises(urllib.error.HTTPError) as denied:
+            urllib.request.urlopen(f"{base}/api/state", timeout=10)
+        assert denied.value.code == 401
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            page.goto(base + "/train")
+            page.wait_for_url("**/login?next=/train")
+            page.fill("#token", "wrong")
+            page.click("#login")
+            page.wait_for_function("document.querySelector('#error').textContent === 'wrong token'")
+            page.fill("#token", TOKEN)
+            page.click("#login")
+            page.wait_for_url(base + "/train")
+            page.goto(base + "/")
+            page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
+            page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=30_000)
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
