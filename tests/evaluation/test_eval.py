@@ -68,7 +68,7 @@ def test_same_model_same_seed_same_numbers_however_many_workers(
     kw = {"models_dir": models, "worlds_dir": world.parent, "runs": 2, "steps": 40}
     a = evaluate(model_id, str(world), workers=1, out_dir=tmp_path / "a", **kw)
     b = evaluate(model_id, str(world), workers=2, out_dir=tmp_path / "b", **kw)
-    strip = ("wall_s",)
+    strip = ("wall_s", "pid")  # when and where a run ran, not what it did
     runs_a = [{k: v for k, v in r.items() if k not in strip} for r in a["runs"]]
     runs_b = [{k: v for k, v in r.items() if k not in strip} for r in b["runs"]]
     assert runs_a == runs_b
