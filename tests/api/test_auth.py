@@ -100,3 +100,17 @@ def test_serving_beyond_loopback_needs_a_token(tmp_path: Path) -> None:
 def test_no_path_parameter_escapes_its_folder(gated: TestClient, path: str) -> None:
     r = gated.get(path, headers=BEARER)
     assert r.status_code == 404, (path, r.status_code, r.text[:200])
+
+
+def test_request_bodies_are_size_limited(gated: TestClient) -> None:
+    big = b'{"controller": "rdl", "episodes": "' + b"x" * (2 << 20) + b'"}'
+    r = gated.post("/api/jobs", content=big, headers=BEARER | {"Content-Type": "application/json"})
+    assert r.status_code == 413 and "request body over 1048576 bytes" in r.json()["detail"]
+
+    def chunks():  # no Content-Length: the body streams in, and is cut off all the same
+        for _ in range(40):
+            yield b"x" * 65536
+
+    r = gated.post("/api/jobs", content=chunks(), headers=BEARER)
+    assert r.status_code == 413
+    assert gated.get("/api/health", headers=BEARER).json()["simulation"] is True

@@ -17,6 +17,7 @@ from fastapi.staticfiles import StaticFiles
 from rdlnav._net import free_port
 from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
 from rdlnav.api.auth import TokenGate
+from rdlnav.api.limits import BodyLimit
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import make_engine, mark_interrupted
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
@@ -91,7 +92,8 @@ def create_app(cfg: AppCfg) -> FastAPI:
         lifespan=lifespan,
         description="Drive, record and (soon) train the RDL off-road navigator.",
     )
-    if cfg.token:
+    app.add_middleware(BodyLimit)
+    if cfg.token:  # added last, so it runs first: nothing unauthenticated is even read
         app.add_middleware(TokenGate, token=cfg.token)
     app.include_router(routes.router)
     app.include_router(jobs.router)
