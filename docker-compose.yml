@@ -91,6 +91,8 @@ services:
       RAY_TOKEN: ${RAY_TOKEN:-}
     entrypoint: *ray-token
     command: ["ray", "start", "--head", "--port=6379", "--num-cpus=1", "--include-dashboard=false", "--disable-usage-stats", "--block"]
+    volumes:
+      - ./models:/app/models  # jobs on the cluster write models here
     shm_size: 1gb
     healthcheck:
       test: ["CMD", "ray", "status", "--address", "127.0.0.1:6379"]
@@ -110,6 +112,8 @@ services:
       RAY_TOKEN: ${RAY_TOKEN:-}
     entrypoint: *ray-token
     command: ["ray", "start", "--address=ray-head:6379", "--disable-usage-stats", "--block"]
+    volumes:
+      - ./models:/app/models  # jobs on the cluster write models here
     shm_size: 1gb
     depends_on:
       ray-head:

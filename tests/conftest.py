@@ -216,3 +216,50 @@ def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
     with psycopg.connect(base.replace("+psycopg", "") + "/postgres", autocommit=True) as c:
         c.execute(f"create database {name}")
     return f"{base}/{name}"
+
+
+# -- a Ray cluster of one node ---------------------------------------------------------------
+
+RAY = Path(sys.executable).with_name("ray")
+
+
+@pytest.fixture(scope="session")
+def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A real Ray head on a loopback port (2 CPUs, token authentication on); its address."""
+    import secrets
+    import shutil
+
+    port = free_port()
+    tmp = tmp_path_factory.mktemp("ray")
+    # Ray's token authentication stays on: the head and this driver share a fresh token.
+    token = tmp / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    os.environ["RAY_AUTH_TOKEN_PATH"] = str(token)
+    env = os.environ | {"RAY_USAGE_STATS_ENABLED": "0", "MUJOCO_GL": "egl"}
+    subprocess.run(
+        [
+            str(RAY),
+            "start",
+            "--head",
+            "--node-ip-address=127.0.0.1",
+            f"--port={port}",
+            "--num-cpus=2",
+            "--include-dashboard=false",
+            "--disable-usage-stats",
+            "--object-store-memory=200000000",
+            f"--temp-dir={tmp}",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=180,
+        env=env,
+    )
+    try:
+        yield f"127.0.0.1:{port}"
+    finally:
+        import ray
+
+        ray.shutdown()
+        subprocess.run([str(RAY), "stop", "--force"], capture_output=True, timeout=120, env=env)
+        os.environ.pop("RAY_AUTH_TOKEN_PATH", None)
+        shutil.rmtree(tmp, ignore_errors=True)

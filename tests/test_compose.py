@@ -84,3 +84,4 @@ def test_scale_profile_runs_postgres_and_ray_and_an_app_using_them() -> None:
     assert "--address=ray-head:6379" in services["ray-worker"]["command"]
     for name in ("app-scale", "ray-head", "ray-worker"):
         assert services[name]["environment"]["RAY_AUTH_TOKEN_PATH"] == "/run/ray/token"
+        assert "./models:/app/models" in services[name]["volumes"], "jobs on Ray write models"

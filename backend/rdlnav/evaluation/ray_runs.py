@@ -44,18 +44,11 @@ def run_on_ray(
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Submit one Ray task per run and gather the results in spec order."""
-    import os
-
     import ray
 
-    if not ray.is_initialized():
-        env = {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-        ray.init(
-            address=address,
-            runtime_env={"env_vars": env},
-            log_to_driver=False,
-            logging_level="ERROR",
-        )
+    from rdlnav._ray import ensure_ray
+
+    ensure_ray(address)
     task = ray.remote(num_cpus=1)(_run_shipped)
     files: dict[str, dict[str, bytes]] = {}
     refs = []

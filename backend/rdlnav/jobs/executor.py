@@ -1,4 +1,8 @@
-"""The local executor: one worker process per job, watched from the server.
+"""The job executor: one worker process per job (or one Ray task), watched from the server.
+
+With RDLNAV_RAY_ADDRESS set, a job is a Ray task running the same worker entry point on the
+cluster; it reports through the job's rows, so the database must be one the nodes reach
+(PostgreSQL, or a SQLite file on a local head) and models/ a folder they share.
 
 The server process never trains: it spawns a worker (multiprocessing, spawn) and a monitor
 thread watches it. A worker that dies without finishing its job (a crash, an out-of-memory
@@ -40,6 +44,41 @@ def mark_interrupted_jobs(engine: Engine) -> list[int]:
             ids.append(job.id)
         s.commit()
     return ids
+
+
+def _ray_job(job_id: int, db_url: str, models_dir: str) -> None:
+    """A job as a Ray task: the same worker entry point, on a cluster node."""
+    worker_main(job_id, db_url, models_dir)
+
+
+class _RayJob:
+    """A Ray task behind the interface the watcher uses for a worker process."""
+
+    def __init__(self, ref: Any) -> None:
+        self.ref, self.exitcode, self.error = ref, None, None
+
+    def is_alive(self) -> bool:
+        import ray
+
+        done, _ = ray.wait([self.ref], timeout=0)
+        if not done:
+            return True
+        try:
+            ray.get(self.ref)
+            self.exitcode = 0
+        except Exception as e:  # noqa: BLE001 (a crashed or cancelled task: the job's reason)
+            self.exitcode, self.error = 1, f"the Ray task ended: {type(e).__name__}: {e}"[:500]
+        return False
+
+    def terminate(self) -> None:
+        import ray
+
+        ray.cancel(self.ref, force=True)
+
+    def join(self, timeout: float | None = None) -> None:
+        import ray
+
+        ray.wait([self.ref], timeout=timeout)
 
 
 def _exit_reason(code: int | None) -> str:
@@ -86,16 +125,31 @@ class LocalExecutor:
             s.add(job)
             s.commit()
             s.refresh(job)
-        proc = self._ctx.Process(
-            target=worker_main,
-            args=(job.id, self.db_url, str(self.models_dir)),
-            name=f"rdlnav-job-{job.id}",
-            daemon=True,
-        )
-        proc.start()
+        proc = self._launch(job.id)
         with self._lock:
             self._procs[job.id] = proc
         return job
+
+    def _launch(self, job_id: int) -> Any:
+        from rdlnav.settings import get_settings
+
+        address = get_settings().ray_address
+        if address:  # the job is a task on the Ray cluster; it reports through the job row
+            import ray
+
+            from rdlnav._ray import ensure_ray
+
+            ensure_ray(address)
+            task = ray.remote(num_cpus=1, max_retries=0)(_ray_job)
+            return _RayJob(task.remote(job_id, self.db_url, str(self.models_dir)))
+        proc = self._ctx.Process(
+            target=worker_main,
+            args=(job_id, self.db_url, str(self.models_dir)),
+            name=f"rdlnav-job-{job_id}",
+            daemon=True,
+        )
+        proc.start()
+        return proc
 
     def cancel(self, job_id: int) -> None:
         """Ask a job to stop; its worker is terminated if it has not stopped within 5 s."""
@@ -135,7 +189,8 @@ class LocalExecutor:
             if job.cancel_requested:
                 job.status, job.error = "cancelled", "cancelled by the user"
             else:
-                job.status, job.error = "failed", _exit_reason(proc.exitcode)
+                job.status = "failed"
+                job.error = getattr(proc, "error", None) or _exit_reason(proc.exitcode)
             job.finished_at = datetime.now(UTC)
             s.add(job)
             s.commit()
