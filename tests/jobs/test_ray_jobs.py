@@ -37,3 +37,36 @@ def test_training_job_runs_as_a_ray_task(
     assert job["pid"] not in (None, os.getpid()), "it ran in a Ray worker, not in the server"
     model = tmp_path / "m" / job["result"]["model_id"]
     assert (model / "model.safetensors").is_file() and (model / "model.json").is_file()
+
+
+def test_ray_job_cancelled_and_crashed(
+    ray_head: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import signal
+    import time
+
+    world, db = write_world(tmp_path), tmp_path / "rc.db"
+    record_demos(db, world)
+    monkeypatch.setenv("RDLNAV_RAY_ADDRESS", ray_head)
+    get_settings.cache_clear()
+    slow = {"controller": "mlp-lstm", "episodes": "tag=demo", "epochs": 100_000}
+    try:
+        app = create_app(AppCfg(world=str(world), db=db, models_dir=tmp_path / "m"))
+        with TestClient(app) as client:
+            a = client.post("/api/jobs", json=slow).json()
+            running = wait_job(client, a["id"], {"running"}, timeout=120)
+            while client.get(f"/api/jobs/{a['id']}").json()["phase"] != "controller":
+                time.sleep(0.3)
+            client.post(f"/api/jobs/{a['id']}/cancel")
+            cancelled = wait_job(client, a["id"], {"cancelled", "failed"}, timeout=60)
+            b = client.post("/api/jobs", json=slow).json()
+            running = wait_job(client, b["id"], {"running"}, timeout=120)
+            os.kill(running["pid"], signal.SIGKILL)  # the Ray worker process dies
+            crashed = wait_job(client, b["id"], {"failed", "cancelled", "succeeded"}, timeout=60)
+            alive = client.get("/api/health").json()["simulation"]
+    finally:
+        monkeypatch.delenv("RDLNAV_RAY_ADDRESS")
+        get_settings.cache_clear()
+    assert cancelled["status"] == "cancelled"
+    assert crashed["status"] == "failed" and "the Ray task ended" in crashed["error"]
+    assert alive is True
