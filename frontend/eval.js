@@ -1,22 +1,10 @@
 // Evaluation page: start evaluation jobs, follow them, Table I beside the paper, leaderboard.
+import { getJSON, postJSON } from "/static/http.js";
 
 const $ = (id) => document.getElementById(id);
 let source = null;
 
 function say(text) { $("message").textContent = text; }
-
-async function getJSON(path) {
-  const res = await fetch(path);
-  if (!res.ok) throw new Error((await res.json()).detail || res.statusText);
-  return res.json();
-}
-
-async function postJSON(path, body) {
-  const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body || {}) });
-  const data = await res.json();
-  if (!res.ok) throw new Error(typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail));
-  return data;
-}
 
 function el(tag, text, cls) {
   const e = document.createElement(tag);

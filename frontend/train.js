@@ -1,23 +1,11 @@
 // Training page: start jobs, follow one live over server-sent events, list jobs and models.
+import { getJSON, postJSON } from "/static/http.js";
 
 const $ = (id) => document.getElementById(id);
 let source = null;
 let curves = { autoencoder: [], train: [], val: [] };
 
 function say(text) { $("message").textContent = text; }
-
-async function getJSON(path) {
-  const res = await fetch(path);
-  if (!res.ok) throw new Error((await res.json()).detail || res.statusText);
-  return res.json();
-}
-
-async function postJSON(path, body) {
-  const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body || {}) });
-  const data = await res.json();
-  if (!res.ok) throw new Error(typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail));
-  return data;
-}
 
 function fmtTime(s) {
   if (s === null || s === undefined) return "–";

@@ -33,6 +33,8 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path) -> None:
             page.fill("#token", TOKEN)
             page.click("#login")
             page.wait_for_url(base + "/train")
+            # The training page's script ran (its helpers load from /static/http.js).
+            page.wait_for_function("document.querySelector('#defaults').textContent.length > 10")
             page.goto(base + "/")
             page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
             page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=30_000)
