@@ -72,9 +72,13 @@ def get_json(
 
 
 def start_server(
-    *, db: Path, world: Path | str, token: str | None = None
+    *, db: Path | str, world: Path | str, home: Path, token: str | None = None
 ) -> tuple[subprocess.Popen, str]:
-    """`rdlnav serve` in a child process on a free loopback port, once it is healthy."""
+    """`rdlnav serve` in a child process on a free loopback port, once it is healthy.
+
+    db: a SQLite file or a database URL; home: the folder for its models, evaluations and
+    exports (never the checkout's).
+    """
     port = free_port()
     proc = subprocess.Popen(
         [
@@ -91,11 +95,10 @@ def start_server(
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
-        # Models, evaluations and exports beside the test's database, never in the checkout.
         env=os.environ
         | {
-            "RDLNAV_MODELS_DIR": str(db.parent / "models"),
-            "RDLNAV_DATASETS_DIR": str(db.parent / "datasets"),
+            "RDLNAV_MODELS_DIR": str(home / "models"),
+            "RDLNAV_DATASETS_DIR": str(home / "datasets"),
         }
         | ({"RDLNAV_TOKEN": token} if token else {}),
     )
@@ -202,11 +205,14 @@ def postgres() -> Iterator[str]:
         shutil.rmtree(root, ignore_errors=True)
 
 
-@pytest.fixture(params=["sqlite", "postgresql"])
-def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
-    """A fresh, empty database: a SQLite file, or a new database on the session's PostgreSQL."""
-    if request.param == "sqlite":
-        return str(tmp_path / "test.db")
+DB_KINDS = ["sqlite", "postgresql"]
+
+
+def new_database(request: pytest.FixtureRequest, kind: str, folder: Path) -> str:
+    """A fresh, empty database: a SQLite file in `folder`, or a new database on the session's
+    PostgreSQL server."""
+    if kind == "sqlite":
+        return str(folder / "test.db")
     import uuid
 
     import psycopg
@@ -216,6 +222,57 @@ def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
     with psycopg.connect(base.replace("+psycopg", "") + "/postgres", autocommit=True) as c:
         c.execute(f"create database {name}")
     return f"{base}/{name}"
+
+
+@pytest.fixture(params=DB_KINDS)
+def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """Every test using it runs twice: on a fresh SQLite file and on a fresh PostgreSQL
+    database."""
+    return new_database(request, request.param, tmp_path)
+
+
+def db_rows(db: str | Path, sql: str, **params: object) -> list[tuple]:
+    """The rows of one SQL query on a SQLite file or a database URL."""
+    from sqlalchemy import create_engine, text
+
+    url = str(db) if "://" in str(db) else f"sqlite:///{db}"
+    engine = create_engine(url)
+    try:
+        with engine.connect() as c:
+            return [tuple(r) for r in c.execute(text(sql), params)]
+    finally:
+        engine.dispose()
+
+
+def assert_intact(db: str | Path) -> None:
+    """The engine's own integrity check passes: SQLite's integrity_check, or PostgreSQL's
+    amcheck over every table (with its TOAST data) and every B-tree index."""
+    if "://" not in str(db):
+        assert db_rows(db, "pragma integrity_check") == [("ok",)]
+        return
+    import psycopg
+
+    with psycopg.connect(str(db).replace("+psycopg", ""), autocommit=True) as c:
+        c.execute("create extension if not exists amcheck")
+        tables = c.execute(
+            "select oid::regclass::text from pg_class "
+            "where relkind = 'r' and relnamespace = 'public'::regnamespace"
+        ).fetchall()
+        assert tables, "no tables to check"
+        for (table,) in tables:
+            damage = c.execute(
+                "select * from verify_heapam(%s::regclass, check_toast => true)", (table,)
+            ).fetchall()
+            assert damage == [], (table, damage)
+        indexes = c.execute(
+            "select i.indexrelid::regclass::text from pg_index i "
+            "join pg_class t on t.oid = i.indrelid "
+            "join pg_am a on a.oid = (select relam from pg_class where oid = i.indexrelid) "
+            "where t.relnamespace = 'public'::regnamespace and a.amname = 'btree'"
+        ).fetchall()
+        assert indexes, "no indexes to check"
+        for (index,) in indexes:
+            c.execute("select bt_index_check(%s::regclass, true)", (index,))
 
 
 # -- a Ray cluster of one node ---------------------------------------------------------------

@@ -9,6 +9,7 @@ import pytest
 
 from rdlnav.cli import main
 from rdlnav.sim import FAILURE_KEYS
+from tests.conftest import db_rows
 
 
 def test_run_json(tiny_world_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -20,8 +21,8 @@ def test_run_json(tiny_world_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert out["distance_m"] == pytest.approx(4.8 * 0.4, rel=0.25)
 
 
-def test_collect_json(tiny_world_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    db = tmp_path / "c.db"
+def test_collect_json(tiny_world_path: Path, db_url: str, capsys: pytest.CaptureFixture) -> None:
+    db = db_url
     assert (
         main(
             [
@@ -47,11 +48,9 @@ def test_collect_json(tiny_world_path: Path, tmp_path: Path, capsys: pytest.Capt
 
 
 def test_collect_clean_labels_keep_what_was_applied(
-    tiny_world_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+    tiny_world_path: Path, db_url: str, capsys: pytest.CaptureFixture
 ) -> None:
-    import sqlite3
-
-    db = tmp_path / "clean.db"
+    db = db_url
     assert (
         main(
             [
@@ -71,8 +70,7 @@ def test_collect_clean_labels_keep_what_was_applied(
         )
         == 0
     )
-    with sqlite3.connect(db) as c:
-        rows = c.execute("select command, applied from frame").fetchall()
+    rows = db_rows(db, "select command, applied from frame")
     differ = [(cmd, applied) for cmd, applied in rows if applied is not None]
     assert differ, "the noise changed some applied commands"
     assert all(cmd != applied for cmd, applied in differ)

@@ -1,4 +1,5 @@
-"""The `rdlnav` command: headless drives, data collection and benchmarks."""
+"""The `rdlnav` command: the server, headless drives, data collection, training, evaluation,
+the reproduction of Table I and benchmarks."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import time
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+DB_HELP = "SQLite file or database URL (default RDLNAV_DATABASE_URL, else datasets/rdlnav.db)"
 
 
 class _Progress:
@@ -367,7 +369,7 @@ def _parser() -> argparse.ArgumentParser:
     common(run, 1800)
     collect = sub.add_parser("collect", help="drive headless and record episodes into SQLite")
     common(collect, 600)
-    collect.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    collect.add_argument("--db", default=None, help=DB_HELP)
     collect.add_argument("--operator", default=None)
     collect.add_argument(
         "--label",
@@ -386,7 +388,7 @@ def _parser() -> argparse.ArgumentParser:
         default="train",
         help="a world name in worlds/ (train, test) or a path to a world file",
     )
-    serve.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    serve.add_argument("--db", default=None, help=DB_HELP)
     serve.add_argument(
         "--viser-port",
         type=int,
@@ -395,7 +397,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     tr = sub.add_parser("train", help="train a controller on recorded episodes")
     tr.add_argument("--controller", choices=("sdl", "rdl", "mlp-lstm"), required=True)
-    tr.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    tr.add_argument("--db", default=None, help=DB_HELP)
     tr.add_argument(
         "--episodes",
         default=None,
@@ -423,7 +425,7 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--json", action="store_true", help="last line of stdout is JSON")
     ex = sub.add_parser("export", help="export episodes with their effective labels")
     ex.add_argument("--format", choices=("lerobot", "hdf5"), required=True)
-    ex.add_argument("--db", default=None, help="SQLite file (default datasets/rdlnav.db)")
+    ex.add_argument("--db", default=None, help=DB_HELP)
     ex.add_argument("--episodes", default=None, help="episode selector (default all)")
     ex.add_argument("--out", required=True, help="an empty or new folder")
     ex.add_argument("--json", action="store_true", help="last line of stdout is JSON")

@@ -20,9 +20,9 @@ BEARER = {"Authorization": f"Bearer {TOKEN}"}
 
 
 @pytest.fixture
-def gated(tmp_path: Path) -> Iterator[TestClient]:
+def gated(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
     world = write_world(tmp_path)
-    cfg = AppCfg(world=str(world), db=tmp_path / "a.db", models_dir=tmp_path / "m", token=TOKEN)
+    cfg = AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m", token=TOKEN)
     with TestClient(create_app(cfg)) as c:
         yield c
 

@@ -1,28 +1,28 @@
-"""A real server process: killed while recording, and watched by several tabs."""
+"""A real server process, on SQLite and on PostgreSQL: killed while recording, and watched by
+several tabs."""
 
 from __future__ import annotations
 
 import asyncio
 import json
 import signal
-import sqlite3
 import time
 from pathlib import Path
 
 import websockets
 
-from tests.conftest import get_json, start_server, write_world
+from tests.conftest import assert_intact, db_rows, get_json, start_server, write_world
 
 
-def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path) -> None:
-    db, world = tmp_path / "k.db", write_world(tmp_path)
-    proc, base = start_server(db=db, world=world)
+def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path, db_url: str) -> None:
+    world = write_world(tmp_path)
+    proc, base = start_server(db=db_url, world=world, home=tmp_path)
     get_json(f"{base}/api/drive", "POST", {"driver": "expert"})
     episode = get_json(f"{base}/api/recording/start", "POST", {"operator": "k"})["episode_id"]
     time.sleep(3.0)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    proc, base = start_server(db=db, world=world)
+    proc, base = start_server(db=db_url, world=world, home=tmp_path)
     try:
         listed = {e["id"]: e for e in get_json(f"{base}/api/episodes")}
     finally:
@@ -30,15 +30,9 @@ def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path) -
         proc.wait(timeout=20)
     assert listed[episode]["status"] == "interrupted"
     assert listed[episode]["frames"] >= 4  # committed at least twice a second
-    with sqlite3.connect(db) as c:
-        assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
-        idx = [
-            r[0]
-            for r in c.execute(
-                "select `index` from frame where episode_id=? order by 1", (episode,)
-            )
-        ]
-    assert idx == list(range(listed[episode]["frames"]))
+    assert_intact(db_url)
+    rows = db_rows(db_url, 'select "index" from frame where episode_id = :e order by 1', e=episode)
+    assert [r[0] for r in rows] == list(range(listed[episode]["frames"]))
 
 
 async def _watch(url: str, seconds: float) -> list[dict]:
@@ -52,8 +46,8 @@ async def _watch(url: str, seconds: float) -> list[dict]:
         return states
 
 
-def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path) -> None:
-    proc, base = start_server(db=tmp_path / "t.db", world=write_world(tmp_path))
+def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
     try:
         get_json(f"{base}/api/drive", "POST", {"driver": "expert"})
         url = base.replace("http", "ws") + "/ws"
@@ -74,8 +68,8 @@ def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path) -
     assert 0.9 < metrics["real_time_factor"] < 1.1
 
 
-def test_a_hundred_websocket_cycles_leak_no_tasks_or_threads(tmp_path: Path) -> None:
-    proc, base = start_server(db=tmp_path / "c.db", world=write_world(tmp_path))
+def test_a_hundred_websocket_cycles_leak_no_tasks_or_threads(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
     url = base.replace("http", "ws") + "/ws"
 
     async def cycles(n: int) -> None:
@@ -96,44 +90,3 @@ def test_a_hundred_websocket_cycles_leak_no_tasks_or_threads(tmp_path: Path) -> 
     assert after["tabs"] == 0
     assert after["threads"] <= before["threads"], (before, after)
     assert after["tasks"] <= before["tasks"], (before, after)
-
-
-def test_a_full_disk_stops_the_recording_not_the_simulation(tmp_path: Path) -> None:
-    """SQLite's max_page_count makes the database full, as a full disk would."""
-    from fastapi.testclient import TestClient
-    from sqlalchemy import event
-    from sqlmodel import Session
-
-    from rdlnav.api import AppCfg, create_app
-    from rdlnav.data import Episode
-
-    db, world = tmp_path / "full.db", write_world(tmp_path)
-    app = create_app(AppCfg(world=str(world), db=db, models_dir=tmp_path / "m"))
-    with TestClient(app) as client:
-        client.post("/api/drive", json={"driver": "expert"})
-        episode = client.post("/api/recording/start").json()["episode_id"]
-        time.sleep(1.5)  # some frames committed
-        engine = app.state.engine
-
-        @event.listens_for(engine, "connect")
-        def _full(dbapi_conn, _record) -> None:  # noqa: ANN001
-            pages = dbapi_conn.execute("pragma page_count").fetchone()[0]
-            dbapi_conn.execute(f"pragma max_page_count = {pages}")
-
-        engine.dispose()  # new connections: the database is now full
-        deadline = time.monotonic() + 15
-        while client.get("/api/state").json()["recording"] is not None:
-            assert time.monotonic() < deadline, "the recording never noticed the full disk"
-            time.sleep(0.2)
-        state = client.get("/api/state").json()
-        t0 = state["t"]
-        time.sleep(1.0)
-        after = client.get("/api/state").json()
-        event.remove(engine, "connect", _full)
-        engine.dispose()
-        with Session(engine) as s:
-            ep = s.get(Episode, episode)
-            status, frames = ep.status, ep.frames
-    assert "database or disk is full" in state["error"] and f"episode {episode}" in state["error"]
-    assert after["t"] > t0 + 0.5 and after["driving"], "the simulation goes on"
-    assert status == "interrupted" and frames >= 2, "committed frames are kept"

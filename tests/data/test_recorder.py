@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -12,11 +11,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from sqlalchemy.exc import DBAPIError
 from sqlmodel import Session, select
 
 from rdlnav.control import ExpertController, rollout
 from rdlnav.data import Episode, Frame, Recorder, make_engine, mark_interrupted
 from rdlnav.sim import Simulation
+from tests.conftest import assert_intact, db_rows
 
 
 def test_frames_round_trip(tiny_world, db_url: str) -> None:  # noqa: ANN001
@@ -47,8 +48,8 @@ def test_frames_round_trip(tiny_world, db_url: str) -> None:  # noqa: ANN001
     sim.close()
 
 
-def test_collect_killed_keeps_committed_frames(tiny_world_path: Path, tmp_path: Path) -> None:
-    db = tmp_path / "kill.db"
+def test_collect_killed_keeps_committed_frames(tiny_world_path: Path, db_url: str) -> None:
+    db = db_url
     cmd = [
         sys.executable,
         "-m",
@@ -59,27 +60,24 @@ def test_collect_killed_keeps_committed_frames(tiny_world_path: Path, tmp_path: 
         "--steps",
         "100000",
         "--db",
-        str(db),
+        db,
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     frames = 0
     while time.monotonic() < deadline and frames < 20:
         time.sleep(0.5)
-        if db.exists():
-            try:
-                with sqlite3.connect(db) as c:
-                    frames = c.execute("select coalesce(sum(frames), 0) from episode").fetchone()[0]
-            except sqlite3.OperationalError:
-                pass
+        try:
+            [(frames,)] = db_rows(db, "select coalesce(sum(frames), 0) from episode")
+        except DBAPIError:  # the schema is not there yet
+            pass
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert frames >= 20, "collect did not commit frames while running"
     engine = make_engine(db)
     assert mark_interrupted(engine) == [1]
-    with sqlite3.connect(db) as c:
-        assert c.execute("pragma integrity_check").fetchone()[0] == "ok"
-        idx = [r[0] for r in c.execute("select `index` from frame where episode_id=1 order by 1")]
-        status, count = c.execute("select status, frames from episode where id=1").fetchone()
+    assert_intact(db)
+    idx = [r[0] for r in db_rows(db, 'select "index" from frame where episode_id = 1 order by 1')]
+    [(status, count)] = db_rows(db, "select status, frames from episode where id = 1")
     assert status == "interrupted"
     assert idx == list(range(len(idx))) and count == len(idx) >= frames

@@ -10,9 +10,9 @@ from tests.conftest import get_json, start_server, write_world
 from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
 
 
-def test_evaluate_from_the_browser(tmp_path: Path) -> None:
-    db, world = tmp_path / "ev.db", write_world(tmp_path)
-    proc, base = start_server(db=db, world=world)
+def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
+    db, world = db_url, write_world(tmp_path)
+    proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)

@@ -10,10 +10,10 @@ from tests.conftest import get_json, record_demos, start_server, write_world
 from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
 
 
-def test_relabel_a_range_with_the_keyboard(tmp_path: Path) -> None:
-    db, world = tmp_path / "lab.db", write_world(tmp_path)
+def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
+    db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world)
+    proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
         recorded = get_json(f"{base}/api/episodes/1/tracks")["recorded"]
         with sync_playwright() as p:

@@ -16,8 +16,8 @@ from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
 TOKEN = "a-long-secret-for-the-browser-test"
 
 
-def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path) -> None:
-    proc, base = start_server(db=tmp_path / "lg.db", world=write_world(tmp_path), token=TOKEN)
+def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path, token=TOKEN)
     try:
         with pytest.raises(urllib.error.HTTPError) as denied:
             urllib.request.urlopen(f"{base}/api/state", timeout=10)

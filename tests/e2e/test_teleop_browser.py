@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sqlite3
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from playwright.sync_api import Page, sync_playwright
 
-from tests.conftest import get_json, start_server, write_world
+from tests.conftest import db_rows, get_json, start_server, write_world
 
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = [
@@ -23,10 +22,9 @@ FLAGS = [
 
 
 @pytest.fixture
-def server(tmp_path: Path) -> Iterator[tuple[str, Path]]:
-    db = tmp_path / "e2e.db"
-    proc, base = start_server(db=db, world=write_world(tmp_path))
-    yield base, db
+def server(tmp_path: Path, db_url: str) -> Iterator[tuple[str, str]]:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    yield base, db_url
     proc.terminate()
     proc.wait(timeout=20)
 
@@ -44,7 +42,7 @@ def _hud_yaw(page: Page) -> float:
     return float(page.inner_text("#hud-yaw").rstrip("°"))
 
 
-def test_hold_left_turns_and_enter_records(server: tuple[str, Path]) -> None:
+def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
     base, db = server
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
@@ -89,9 +87,8 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, Path]) -> None:
             f".some(td => td.textContent === '{episode}')"
         )
         browser.close()
-    with sqlite3.connect(db) as c:
-        frames = c.execute("select count(*) from frame where episode_id=?", (episode,)).fetchone()
-        operator, status = c.execute(
-            "select operator, status from episode where id=?", (episode,)
-        ).fetchone()
-    assert 4 <= frames[0] <= 9 and operator == "e2e" and status == "complete"
+    [(frames,)] = db_rows(db, "select count(*) from frame where episode_id = :e", e=episode)
+    [(operator, status)] = db_rows(
+        db, "select operator, status from episode where id = :e", e=episode
+    )
+    assert 4 <= frames <= 9 and operator == "e2e" and status == "complete"

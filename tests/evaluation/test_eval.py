@@ -21,19 +21,22 @@ from rdlnav.evaluation import (
 from rdlnav.learning import ModelError, TrainCfg, train
 from rdlnav.learning.nets import RDLCfg
 from rdlnav.sim.failures import FAILURE_KEYS
-from tests.conftest import record_demos, write_world
+from tests.conftest import DB_KINDS, new_database, record_demos, write_world
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
-def trained(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, str]:
-    """A tiny world and an RDL model trained (briefly) on demonstrations recorded in it."""
+@pytest.fixture(scope="module", params=DB_KINDS)
+def trained(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[Path, Path, str]:
+    """A tiny world and an RDL model trained (briefly) on demonstrations recorded in it, on
+    each database engine."""
     tmp = tmp_path_factory.mktemp("eval")
-    world = write_world(tmp)
-    record_demos(tmp / "e.db", world)
+    world, db = write_world(tmp), new_database(request, request.param, tmp)
+    record_demos(db, world)
     cfg = TrainCfg(controller="rdl", episodes="tag=demo", rdl=RDLCfg(epochs=5))
-    rec = train(cfg, engine=make_engine(tmp / "e.db"), models_dir=tmp / "models")
+    rec = train(cfg, engine=make_engine(db), models_dir=tmp / "models")
     return world, tmp / "models", rec.id
 
 

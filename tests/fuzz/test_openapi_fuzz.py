@@ -14,17 +14,20 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 
-from tests.conftest import get_json, record_demos, start_server, write_world
+from tests.conftest import DB_KINDS, get_json, new_database, record_demos, start_server, write_world
 
 FUZZ_EXAMPLES = int(os.environ.get("RDLNAV_FUZZ_EXAMPLES", "25"))
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+@pytest.fixture(scope="module", params=DB_KINDS)
+def server(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[str]:
+    """One server on each database engine, shared by the module's tests."""
     tmp = tmp_path_factory.mktemp("fuzz")
-    db, world = tmp / "f.db", write_world(tmp)
+    db, world = new_database(request, request.param, tmp), write_world(tmp)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world)
+    proc, base = start_server(db=db, world=world, home=tmp)
     try:
         yield base
     finally:

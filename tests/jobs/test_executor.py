@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from sqlmodel import Session
 
 from rdlnav.data import Job, make_engine
 from rdlnav.jobs import mark_interrupted_jobs
 
 
-def test_running_jobs_are_marked_interrupted_after_a_restart(tmp_path: Path) -> None:
-    engine = make_engine(tmp_path / "j.db")
+def test_running_jobs_are_marked_interrupted_after_a_restart(db_url: str) -> None:
+    engine = make_engine(db_url)
     with Session(engine) as s:
         s.add_all(
             [

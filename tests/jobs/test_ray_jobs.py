@@ -1,4 +1,5 @@
-"""With RDLNAV_RAY_ADDRESS, a training job is a task on the Ray cluster (a real local head)."""
+"""With RDLNAV_RAY_ADDRESS, a training job is a task on the Ray cluster (a real local head),
+with its database on SQLite or on PostgreSQL."""
 
 from __future__ import annotations
 
@@ -14,9 +15,9 @@ from tests.conftest import record_demos, wait_job, write_world
 
 
 def test_training_job_runs_as_a_ray_task(
-    ray_head: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    ray_head: str, tmp_path: Path, db_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    world, db = write_world(tmp_path), tmp_path / "rj.db"
+    world, db = write_world(tmp_path), db_url
     record_demos(db, world)
     monkeypatch.setenv("RDLNAV_RAY_ADDRESS", ray_head)
     get_settings.cache_clear()
@@ -40,12 +41,12 @@ def test_training_job_runs_as_a_ray_task(
 
 
 def test_ray_job_cancelled_and_crashed(
-    ray_head: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    ray_head: str, tmp_path: Path, db_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import signal
     import time
 
-    world, db = write_world(tmp_path), tmp_path / "rc.db"
+    world, db = write_world(tmp_path), db_url
     record_demos(db, world)
     monkeypatch.setenv("RDLNAV_RAY_ADDRESS", ray_head)
     get_settings.cache_clear()

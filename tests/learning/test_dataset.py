@@ -23,8 +23,8 @@ def test_selector_parsing() -> None:
             parse_selector(bad)
 
 
-def test_load_selected_episodes_with_their_features(tmp_path: Path) -> None:
-    db = tmp_path / "d.db"
+def test_load_selected_episodes_with_their_features(tmp_path: Path, db_url: str) -> None:
+    db = db_url
     record_demos(db, write_world(tmp_path))
     engine = make_engine(db)
     demos = load_episodes(engine, parse_selector("tag=demo"))

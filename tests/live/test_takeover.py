@@ -18,9 +18,9 @@ from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
-def model_session(tmp_path: Path) -> Iterator[tuple[LiveSession, str, Engine]]:
+def model_session(tmp_path: Path, db_url: str) -> Iterator[tuple[LiveSession, str, Engine]]:
     """A live session on a tiny world, and a small SDL model trained on recorded drives."""
-    world, db, models = write_world(tmp_path), tmp_path / "t.db", tmp_path / "m"
+    world, db, models = write_world(tmp_path), db_url, tmp_path / "m"
     record_demos(db, world)
     engine = make_engine(db)
     model = train(

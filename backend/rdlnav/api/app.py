@@ -10,16 +10,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import viser
-from fastapi import FastAPI, WebSocket
-from fastapi.responses import FileResponse
+from fastapi import FastAPI, Request, WebSocket
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import DBAPIError, OperationalError
 
 from rdlnav._net import free_port
 from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
 from rdlnav.api.auth import TokenGate
 from rdlnav.api.limits import BodyLimit
 from rdlnav.api.ws import ClientHub
-from rdlnav.data import make_engine, mark_interrupted
+from rdlnav.data import StorageError, make_engine, mark_interrupted, refused_write
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
 from rdlnav.live import LiveCfg, LiveSession
 from rdlnav.settings import PROJECT_ROOT, get_settings
@@ -90,7 +91,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
         title="rdlnav",
         version="0.1.0",
         lifespan=lifespan,
-        description="Drive, record and (soon) train the RDL off-road navigator.",
+        description="Drive, record, label, train and evaluate the RDL off-road navigator.",
     )
     app.add_middleware(BodyLimit)
     if cfg.token:  # added last, so it runs first: nothing unauthenticated is even read
@@ -100,6 +101,22 @@ def create_app(cfg: AppCfg) -> FastAPI:
     app.include_router(evaluations.router)
     app.include_router(labeler.router)
     app.include_router(viser_proxy.router)
+
+    @app.exception_handler(DBAPIError)
+    async def database_error(request: Request, exc: DBAPIError) -> JSONResponse:
+        """A write that storage refused is 507 with the driver's words, a database that cannot
+        be reached 503; any other database error is a bug and stays a 500."""
+        if (words := refused_write(exc)) is not None:
+            refusal = StorageError(words)
+            log.error("%s %s: %s", request.method, request.url.path, refusal)
+            return JSONResponse({"detail": str(refusal)}, status_code=507)
+        if isinstance(exc, OperationalError):
+            detail = (
+                "the database is unavailable: " + (str(exc.orig).strip().splitlines() or ["?"])[0]
+            )
+            log.error("%s %s: %s", request.method, request.url.path, detail)
+            return JSONResponse({"detail": detail}, status_code=503)
+        raise exc
 
     @app.websocket("/ws")
     async def teleop(ws: WebSocket) -> None:

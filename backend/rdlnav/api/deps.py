@@ -13,9 +13,10 @@ from rdlnav.live import LiveSession
 
 __all__ = ["MAX_ROW_ID", "DbDep", "FrameIndex", "LiveDep", "RowId", "RowIdItem", "RowIdQuery"]
 
-# Database integers are 64-bit: a larger number in a path or body would overflow the driver
-# (a 500), so the API refuses it as invalid input instead (a 422 naming the field).
-MAX_ROW_ID = 2**63 - 1
+# Ids and frame indexes are INTEGER columns, 32-bit on PostgreSQL (64 on SQLite): a larger
+# number in a path or body would overflow the driver (a 500), so the API refuses it as invalid
+# input instead (a 422 naming the field) on every engine.
+MAX_ROW_ID = 2**31 - 1
 RowId = Annotated[int, Path(ge=1, le=MAX_ROW_ID)]
 FrameIndex = Annotated[int, Path(ge=0, le=MAX_ROW_ID)]
 RowIdQuery = Annotated[int, Query(ge=0, le=MAX_ROW_ID)]

@@ -22,7 +22,7 @@ from rdlnav.api.schemas import (
     StatePublic,
     WorldRequest,
 )
-from rdlnav.data import Episode
+from rdlnav.data import Episode, StorageError
 from rdlnav.data.export import ExportError, export_episodes
 from rdlnav.learning import parse_selector
 from rdlnav.learning.dataset import SelectorError, select_episode_ids
@@ -43,6 +43,8 @@ async def run_command(live: LiveSession, command: cmd.Command, timeout: float = 
         return await asyncio.wait_for(asyncio.wrap_future(command.reply), timeout)
     except SessionError as e:
         raise HTTPException(409, str(e)) from None
+    except StorageError as e:
+        raise HTTPException(507, str(e)) from None
     except WorldFileError as e:
         raise HTTPException(400, str(e)) from None
     except TimeoutError:

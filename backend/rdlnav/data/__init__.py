@@ -1,6 +1,12 @@
 """Data: SQLModel tables, database engines and the recorder."""
 
-from rdlnav.data.db import make_engine, mark_interrupted, sqlite_url
+from rdlnav.data.db import (
+    StorageError,
+    make_engine,
+    mark_interrupted,
+    refused_write,
+    sqlite_url,
+)
 from rdlnav.data.recorder import Recorder, RecorderCfg, RecorderError, encode_frame
 from rdlnav.data.tables import (
     JOB_ACTIVE,
@@ -31,8 +37,10 @@ __all__ = [
     "Recorder",
     "RecorderCfg",
     "RecorderError",
+    "StorageError",
     "encode_frame",
     "make_engine",
     "mark_interrupted",
+    "refused_write",
     "sqlite_url",
 ]

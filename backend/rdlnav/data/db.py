@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import socket
+import sqlite3
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -12,10 +13,52 @@ from sqlmodel import Session, create_engine, select
 
 from rdlnav.data.tables import Episode
 
-__all__ = ["make_engine", "mark_interrupted", "migrate", "sqlite_url"]
+__all__ = [
+    "StorageError",
+    "make_engine",
+    "mark_interrupted",
+    "migrate",
+    "refused_write",
+    "sqlite_url",
+]
 
 MIGRATIONS = Path(__file__).with_name("migrations")
 FIRST_REVISION = "0001"
+
+
+# How the drivers say that storage refused a write. PostgreSQL: SQLSTATE class 53 (insufficient
+# resources: disk full, out of memory), 58 (system errors: I/O) and 25006 (a read-only
+# transaction, as on a standby or with default_transaction_read_only). SQLite: its messages.
+_PG_REFUSED = ("53", "58", "25006")
+_SQLITE_REFUSED = (
+    "database or disk is full",
+    "attempt to write a readonly database",
+    "disk i/o error",
+    "unable to open database file",
+)
+
+
+class StorageError(RuntimeError):
+    """The database refused a write: its disk is full or read-only, or the server is."""
+
+    def __init__(self, words: str) -> None:
+        super().__init__(f"the database refused a write ({words}). Is the disk full or read-only?")
+
+
+def refused_write(error: BaseException) -> str | None:
+    """The driver's own words if `error` (or what caused it) is a write that storage refused;
+    None for any other error."""
+    seen: BaseException | None = error
+    while seen is not None:
+        orig = getattr(seen, "orig", None) or seen
+        words = (str(orig).strip().splitlines() or [type(orig).__name__])[0]
+        sqlstate = getattr(orig, "sqlstate", None)
+        if isinstance(sqlstate, str) and sqlstate.startswith(_PG_REFUSED):
+            return words
+        if isinstance(orig, sqlite3.OperationalError) and words.lower().startswith(_SQLITE_REFUSED):
+            return words
+        seen = seen.__cause__
+    return None
 
 
 def sqlite_url(path: Path) -> str:
@@ -40,11 +83,11 @@ def make_engine(url_or_path: str | Path) -> Engine:
         path = Path(url)
         path.parent.mkdir(parents=True, exist_ok=True)
         url = sqlite_url(path)
-    engine = create_engine(
-        url, connect_args={"check_same_thread": False} if url.startswith("sqlite") else {}
-    )
     if url.startswith("sqlite"):
+        engine = create_engine(url, connect_args={"check_same_thread": False})
         event.listen(engine, "connect", _sqlite_pragmas)
+    else:  # a server: a pooled connection it dropped (restart, failover) is replaced unseen
+        engine = create_engine(url, pool_pre_ping=True)
     migrate(engine)
     return engine
 

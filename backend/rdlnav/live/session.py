@@ -24,6 +24,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,7 @@ from sqlalchemy import Engine, delete
 from sqlmodel import Session
 
 from rdlnav.control import Controller, ExpertController, RandomWalkController
-from rdlnav.data import Episode, Frame, Recorder, RecorderError
+from rdlnav.data import Episode, Frame, Recorder, RecorderError, StorageError, refused_write
 from rdlnav.learning import LearnedController, ModelError, load_controller
 from rdlnav.live import commands as cmd
 from rdlnav.live.keyboard import KeyboardController
@@ -87,6 +88,9 @@ class LiveSession:
         self.world_version = 0
         self.alive = False
         self.tick_overruns = 0
+        # Episodes whose closing write was refused (full or read-only disk): closed as
+        # interrupted once the database takes writes again.
+        self._unclosed: set[int] = set()
 
     # -- outside the thread --------------------------------------------------------------------
 
@@ -171,6 +175,13 @@ class LiveSession:
             except (SessionError, WorldFileError, ValueError) as e:
                 command.reply.set_exception(e)
             except Exception as e:  # noqa: BLE001 (nothing a client sends may stop the loop)
+                if (words := refused_write(e)) is not None:
+                    refusal = StorageError(words)
+                    self._error = str(refusal)
+                    log.error("command %s: %s", type(command).__name__, refusal)
+                    self._publish()  # a caller reading `state` after the reply sees the error
+                    command.reply.set_exception(refusal)
+                    continue
                 log.exception("command %r failed", command)
                 command.reply.set_exception(SessionError(f"internal error: {e}"))
             else:
@@ -341,6 +352,7 @@ class LiveSession:
             raise SessionError(f"already recording episode {self.recorder.episode_id}")
         assert self.world is not None
         self._error = None  # a new recording: an earlier recording's failure is history
+        self._close_unclosed()
         return self.recorder.start(
             world=self.world.spec.name,
             driver=self.driver_name,
@@ -349,6 +361,18 @@ class LiveSession:
             notes=c.notes,
             tags=c.tags,
         )
+
+    def _close_unclosed(self) -> None:
+        """Mark episodes whose closing write was refused as interrupted, where it now works."""
+        for ep_id in sorted(self._unclosed):
+            with contextlib.suppress(Exception), Session(self.engine) as s:
+                ep = s.get(Episode, ep_id)
+                if ep is not None and ep.status == "recording":
+                    ep.status = "interrupted"
+                    ep.ended_at = ep.ended_at or datetime.now(UTC)
+                    s.add(ep)
+                    s.commit()
+                self._unclosed.discard(ep_id)
 
     def _stop_recording(self) -> dict[str, int]:
         if not self.recorder.recording:
@@ -442,14 +466,23 @@ class LiveSession:
         simulation goes on, and the page and the log say what happened, once.
         """
         ep_id = recorder.episode_id
-        with contextlib.suppress(Exception):  # closing the episode may be refused too
+        try:
             recorder.stop("interrupted")
-        cause = error.__cause__ or error
-        cause = getattr(cause, "orig", None) or cause  # the driver's words, not the whole SQL
+        except Exception:  # noqa: BLE001 (closing the episode may be refused too)
+            if ep_id is not None:
+                self._unclosed.add(ep_id)
+        words = refused_write(error)
+        if words is not None:
+            why = f"the database refused a write ({words})"
+            hint = " Is the disk full or read-only?"
+        else:  # not storage: the driver's words, not the whole SQL
+            cause = error.__cause__ or error
+            cause = getattr(cause, "orig", None) or cause
+            why = f"the recorder failed ({(str(cause).strip().splitlines() or ['?'])[0]})"
+            hint = " See the server log."
         self._error = (
-            f"recording of episode {ep_id} stopped: the database refused a write ({cause}); "
-            "the frames written before it are kept, the episode is marked interrupted. Is the "
-            "disk full or read-only?"
+            f"recording of episode {ep_id} stopped: {why}; the frames written before it are "
+            f"kept and the episode is marked interrupted.{hint}"
         )
         log.error("%s", self._error)
 
