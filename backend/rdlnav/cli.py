@@ -396,7 +396,12 @@ def _parser() -> argparse.ArgumentParser:
         help="loopback port of the internal 3D-view server (default: any free)",
     )
     tr = sub.add_parser("train", help="train a controller on recorded episodes")
-    tr.add_argument("--controller", choices=("sdl", "rdl", "mlp-lstm"), required=True)
+    tr.add_argument(
+        "--controller",
+        choices=("sdl", "rdl", "mlp-lstm", "mlp"),
+        required=True,
+        help="mlp: the MLP-LSTM without its LSTM (an ablation: no memory)",
+    )
     tr.add_argument("--db", default=None, help=DB_HELP)
     tr.add_argument(
         "--episodes",

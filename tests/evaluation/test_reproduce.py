@@ -26,8 +26,8 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert last["out"] == str(out) and set(last["timings_s"]) >= {"data", "train", "eval"}
 
     doc = json.loads((out / "results.json").read_text())
-    assert set(doc["controllers"]) == {"sdl", "rdl", "mlp-lstm", "expert"}
-    for kind in ("sdl", "rdl", "mlp-lstm"):
+    assert set(doc["controllers"]) == {"sdl", "rdl", "mlp-lstm", "mlp", "expert"}
+    for kind in ("sdl", "rdl", "mlp-lstm", "mlp"):
         runs = doc["controllers"][kind]["runs"]
         assert len(runs) == 2, "one run per seed"
         assert [r["start"] for r in runs] == [0, 1]
@@ -42,9 +42,10 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert "## Table I: ours beside the paper's" in report
     assert "| Falling and losing balance |" in report and "| 13 |" in report
     assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
+    assert "MLP (no memory)" in report and "![mlp](figures/mlp.png)" in report
     # The evaluation page finds the reproduction's evaluations, grouped.
     stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
-    assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp-lstm", "rdl", "sdl")]
+    assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp", "mlp-lstm", "rdl", "sdl")]
 
     again = subprocess.run(
         [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out)],

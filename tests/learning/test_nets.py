@@ -113,3 +113,26 @@ def test_mlp_lstm_classifies_the_commands_as_the_paper_does() -> None:
     assert set(np.unique(preds)) <= {-20.0, 0.0, 30.0}, "outputs are commands, not averages"
     result = _evaluate(net, test)
     assert result["command_accuracy"] > 0.95 and result["loss"] < 0.2
+
+
+def test_the_mlp_ablation_has_no_memory() -> None:
+    """The MLP-LSTM with its LSTM swapped for a feedforward layer: each output depends on its
+    own frame only, so the memory task (act on a cue for 6 steps after it left the view) is
+    beyond it, where the MLP-LSTM with the same training solves it."""
+    torch.manual_seed(0)
+    train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
+    net = MLPLSTM(24, MLPLSTMCfg(memory=False))
+    assert not any(isinstance(m, torch.nn.LSTM) for m in net.modules())
+    _fit_quietly(net, train, epochs=150, lr=0.01)
+    from rdlnav.learning.train import _evaluate
+
+    x = torch.from_numpy(test[0][0])[None]
+    changed_past = x.clone()
+    changed_past[0, :30] = torch.rand(30, 24)
+    state = net.initial_state(1)
+    with torch.no_grad():
+        now, _ = net(x, state)
+        other, _ = net(changed_past, state)
+    assert torch.equal(now[0, 30:], other[0, 30:]), "the past changes nothing"
+    # It can only learn the cue's own step (1 in 6 of the +30 labels).
+    assert _evaluate(net, test)["command_accuracy"] < 0.9

@@ -31,7 +31,7 @@ class TrainRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     kind: Literal["train"] = "train"
-    controller: Literal["sdl", "rdl", "mlp-lstm"] = "rdl"
+    controller: Literal["sdl", "rdl", "mlp-lstm", "mlp"] = "rdl"
     episodes: str | None = Field(
         default=None, max_length=500, description="selector, e.g. world=train,tag=demo"
     )

@@ -37,6 +37,7 @@ import numpy as np
 from rdlnav.evaluation.figure import draw_trajectories
 from rdlnav.evaluation.protocol import RunSpec, default_workers, run_many, summarize
 from rdlnav.evaluation.table import (
+    ABLATIONS,
     CONTROLLERS,
     LABELS,
     PAPER,
@@ -44,6 +45,7 @@ from rdlnav.evaluation.table import (
     markdown_table,
     table_one,
 )
+from rdlnav.learning.train import GRID_ONLY
 from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
@@ -63,7 +65,7 @@ class ReproduceCfg:
     random_frames: int = 2000
     seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
     eval_steps: int = 1800
-    controllers: tuple[str, ...] = CONTROLLERS
+    controllers: tuple[str, ...] = (*CONTROLLERS, *ABLATIONS)
     expert_reference: bool = True
     epochs: int | None = None  # None: each controller's own default (nets.py)
     autoencoder_epochs: int | None = None
@@ -155,7 +157,7 @@ def _train_all(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[
     }
     jobs = [base | {"controller": c, "seed": s} for c in cfg.controllers for s in cfg.seeds]
     # The first job that needs the autoencoder trains it; every other one reuses it (frozen).
-    first = next((j for j in jobs if j["controller"] != "mlp-lstm"), None)
+    first = next((j for j in jobs if j["controller"] not in GRID_ONLY), None)
     out: list[dict[str, Any]] = []
     if first is not None:
         jobs.remove(first)
@@ -486,29 +488,42 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
     out: list[str] = []
     falls = {k: v["mean"] for k, v in cells["falling"].items()}
     near = {k: v["mean"] for k, v in cells["too_near_wall"].items()}
+    std = {k: v["std"] for k, v in cells["falling"].items()}
     if all(k in falls for k in CONTROLLERS):
         recurrent = min(falls["rdl"], falls["mlp-lstm"])
-        if falls["sdl"] > max(falls["rdl"], falls["mlp-lstm"]):
+        if "mlp" in falls and falls["mlp"] <= recurrent + std["rdl"] + std["mlp-lstm"]:
             out.append(
-                f"- **Memory avoids pits.** The memoryless Basic SDL fell {falls['sdl']:.1f} times "
-                f"a run, the two recurrent controllers {falls['rdl']:.1f} (RDL) and "
-                f"{falls['mlp-lstm']:.1f} (MLP-LSTM): a pit leaves the camera's view before the "
-                "robot is past it, and a controller that cannot remember it turns back towards "
-                "the wall into the pit's far half (see the SDL figure). The world is not "
-                "secretly Markov where pits are concerned."
+                f"- **Pits here do not need memory.** The MLP without memory (the MLP-LSTM "
+                "with its LSTM replaced by a feedforward layer, trained the same way) fell "
+                f"{falls['mlp']:.1f} +- {std['mlp']:.1f} times a run, no more than the "
+                f"recurrent controllers (RDL {falls['rdl']:.1f}, MLP-LSTM "
+                f"{falls['mlp-lstm']:.1f}). For pits, this world is Markov enough for a "
+                "nonlinear net that sees the whole depth grid: what it needs to avoid a pit is "
+                f"in the current frame. Basic SDL's {falls['sdl']:.1f} falls come from its "
+                "linear map of 20 autoencoder and 4 expert features, not from a lack of memory. "
+                "For memory to matter, the world must hide a pit before the robot has to act on "
+                "it; this world does not, so this run cannot show the paper's claim."
             )
-        if abs(falls["rdl"] - falls["mlp-lstm"]) <= max(
-            cells["falling"]["rdl"]["std"], cells["falling"]["mlp-lstm"]["std"]
-        ):
+        elif falls["sdl"] > max(falls["rdl"], falls["mlp-lstm"]):
+            ablation = (
+                f" and the MLP without memory {falls['mlp']:.1f}, more than the recurrent ones "
+                "beyond the spread"
+                if "mlp" in falls
+                else " (no memoryless ablation in this run: linearity could explain it too)"
+            )
+            out.append(
+                f"- **Memory avoids pits.** Basic SDL fell {falls['sdl']:.1f} times a run"
+                f"{ablation}; the recurrent controllers {falls['rdl']:.1f} (RDL) and "
+                f"{falls['mlp-lstm']:.1f} (MLP-LSTM)."
+            )
+        if abs(falls["rdl"] - falls["mlp-lstm"]) <= max(std["rdl"], std["mlp-lstm"]):
             out.append(
                 f"- **RDL and MLP-LSTM fall about equally often here** ({falls['rdl']:.1f} and "
-                f"{falls['mlp-lstm']:.1f}), unlike the paper's 1.6 and 15.4. Both have memory; "
-                "an LSTM trained end to end on the 96-value depth grid learns to avoid the "
-                f"pits from these {doc['data']['demo_frames']} frames. What it lacks is the "
-                "guideline features: it is too near the wall "
-                f"{near['mlp-lstm']:.1f} steps a run against RDL's {near['rdl']:.1f}, the "
-                "paper's ordering. Recurrence, not the autoencoder, is what avoids pits in this "
-                f"simulator; the best recurrent fall count here is {recurrent:.1f} a run."
+                f"{falls['mlp-lstm']:.1f}), unlike the paper's 1.6 and 15.4: an MLP-LSTM trained "
+                f"end to end on the 96-value depth grid avoids the pits from these "
+                f"{doc['data']['demo_frames']} frames. What it lacks is the guideline "
+                f"features: it is too near the wall {near['mlp-lstm']:.1f} steps a run against "
+                f"RDL's {near['rdl']:.1f}, the paper's ordering."
             )
     if "sdl" in near and "rdl" in near and near["sdl"] < near["rdl"]:
         out.append(
@@ -516,9 +531,7 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
             f"paper's SDL: 13). A linear map of the guideline's position steers like a "
             "proportional controller and rounds the corners. The recurrent controllers' "
             "too-near events are near corners of the wall (the table above; in the figures, "
-            "the sharp convex ones, which they cut). Our reading, not yet tested: where the "
-            "guideline leaves the view, a controller that keeps turning from memory overshoots "
-            "the 0.25 m margin between the desired offset and the guideline."
+            "the sharp convex ones, which they cut)."
         )
     out += [
         "- **Training choices this rests on** (each made on validation episodes of the Train "

@@ -7,6 +7,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 __all__ = [
+    "ABLATIONS",
     "CONTROLLERS",
     "LABELS",
     "PAPER",
@@ -17,8 +18,15 @@ __all__ = [
     "table_one",
 ]
 
-CONTROLLERS = ("sdl", "rdl", "mlp-lstm")
-LABELS = {"sdl": "Basic SDL", "rdl": "RDL", "mlp-lstm": "MLP-LSTM", "expert": "Expert"}
+CONTROLLERS = ("sdl", "rdl", "mlp-lstm")  # the paper's
+ABLATIONS = ("mlp",)  # ours: the MLP-LSTM without its LSTM, to test whether memory is needed
+LABELS = {
+    "sdl": "Basic SDL",
+    "rdl": "RDL",
+    "mlp-lstm": "MLP-LSTM",
+    "mlp": "MLP (no memory)",
+    "expert": "Expert",
+}
 ROWS = {  # every key of rdlnav.sim.failures.FAILURE_KEYS, the paper's two first
     "falling": "Falling and losing balance",
     "too_near_wall": "Too near to wall",
@@ -51,7 +59,7 @@ def pool_runs(evaluations: Iterable[Mapping[str, Any]]) -> dict[str, list[dict[s
 
 def table_one(runs_by_controller: Mapping[str, Sequence[Mapping[str, Any]]]) -> dict[str, Any]:
     """Mean and sample standard deviation of each failure per run, with the paper's values."""
-    order = [c for c in (*CONTROLLERS, "expert") if c in runs_by_controller]
+    order = [c for c in (*CONTROLLERS, *ABLATIONS, "expert") if c in runs_by_controller]
     order += sorted(set(runs_by_controller) - set(order))
     rows = []
     for key in ROWS:  # the paper's two rows first, then ours

@@ -22,10 +22,10 @@ def _part(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tens
 
 
 class LearnedController:
-    """Drives with an SDL, RDL or MLP-LSTM model; keeps the recurrent state between steps."""
+    """Drives with an SDL, RDL, MLP-LSTM or MLP model; keeps the recurrent state between steps."""
 
     def __init__(self, record: ModelRecord, *, mode: OutputMode | None = None) -> None:
-        if record.kind not in ("sdl", "rdl", "mlp-lstm"):
+        if record.kind not in ("sdl", "rdl", "mlp-lstm", "mlp"):
             raise ModelError(f"model {record.id} is a {record.kind}, not a controller")
         record.check_layout()
         self.record = record
@@ -45,7 +45,7 @@ class LearnedController:
             else None
         )
         self._encoder: Encoder | None = None
-        if record.kind != "mlp-lstm":
+        if record.kind not in ("mlp-lstm", "mlp"):
             self._encoder = Encoder(tuple(record.config["autoencoder"]["widths"]))
             self._encoder.load_state_dict(_part(tensors, "encoder."))
             self._encoder.eval()
@@ -62,6 +62,7 @@ class LearnedController:
                     mlp=tuple(cfg["mlp"]),
                     lstm=cfg["lstm"],
                     output=cfg.get("output", "regression"),  # older models: one linear unit
+                    memory=cfg.get("memory", True),
                 ),
             )
         self._net.load_state_dict(_part(tensors, "head."))

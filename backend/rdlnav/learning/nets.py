@@ -7,6 +7,9 @@
 - RDL: the same 24 values -> an Elman layer of 24 logistic units
   s_k = sigmoid(W_rec s_{k-1} + W_v v_k + b) -> one linear unit, trained by BPTT.
 - MLP-LSTM: the 96-value depth grid -> a small MLP -> an LSTM -> one linear unit.
+- MLP (no memory), our ablation: the MLP-LSTM with its LSTM replaced by a feedforward tanh
+  layer of the same width, trained the same way; whatever it does as well as the MLP-LSTM
+  needs no memory.
 """
 
 from __future__ import annotations
@@ -148,6 +151,7 @@ class MLPLSTMCfg:
     output: Literal["classes", "regression"] = "classes"
     mlp: tuple[int, ...] = (64, 32)
     lstm: int = 32
+    memory: bool = True  # False: a feedforward layer of `lstm` units instead (the ablation)
     epochs: int = 200
     window: int = 48
     lr: float = 3e-3
@@ -166,7 +170,11 @@ class MLPLSTM(nn.Module):
             layers += [nn.Linear(width, w), nn.Tanh()]
             width = w
         self.mlp = nn.Sequential(*layers)
-        self.lstm = nn.LSTM(width, cfg.lstm, batch_first=True)
+        self.memory = cfg.memory
+        if cfg.memory:
+            self.lstm = nn.LSTM(width, cfg.lstm, batch_first=True)
+        else:  # the same width without a state: each step sees its own frame only
+            self.feedforward = nn.Sequential(nn.Linear(width, cfg.lstm), nn.Tanh())
         self.classes = cfg.output == "classes"
         self.out = nn.Linear(cfg.lstm, N_COMMANDS if self.classes else 1)
         self.hidden = cfg.lstm
@@ -177,7 +185,12 @@ class MLPLSTM(nn.Module):
     def forward(
         self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor]
     ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
-        """x: (batch, time, n_in) -> (batch, time, 3) logits, or (batch, time) outputs."""
-        h, state = self.lstm(self.mlp(x), state)
+        """x: (batch, time, n_in) -> (batch, time, 3) logits, or (batch, time) outputs.
+
+        Without memory the state passes through untouched (it stays zero)."""
+        if self.memory:
+            h, state = self.lstm(self.mlp(x), state)
+        else:
+            h = self.feedforward(self.mlp(x))
         out = self.out(h)
         return (out if self.classes else out.squeeze(-1)), state

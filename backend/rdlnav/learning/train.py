@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -45,9 +45,12 @@ from rdlnav.learning.registry import (
     save_model,
 )
 
-__all__ = ["Cancelled", "TrainCfg", "train", "train_autoencoder"]
+__all__ = ["GRID_ONLY", "Cancelled", "TrainCfg", "train", "train_autoencoder"]
 
-ControllerKind = Literal["sdl", "rdl", "mlp-lstm"]
+ControllerKind = Literal["sdl", "rdl", "mlp-lstm", "mlp"]
+# The controllers that read the depth grid end to end, without the autoencoder or the expert
+# features: the MLP-LSTM baseline and its memoryless ablation (the same net, no LSTM).
+GRID_ONLY = ("mlp-lstm", "mlp")
 Progress = Callable[[dict[str, Any]], None]
 N_GRID = 96
 SCALE = 30.0  # commands are learned in units of 30 degrees
@@ -186,7 +189,7 @@ def _inputs(
     ep: EpisodeData, kind: ControllerKind, enc: Encoder | None, mean: np.ndarray, std: np.ndarray
 ) -> np.ndarray:
     grid = (ep.features[:, :N_GRID] - mean) / std
-    if kind == "mlp-lstm":
+    if kind in GRID_ONLY:
         return grid.astype(np.float32)
     assert enc is not None
     with torch.no_grad():
@@ -370,7 +373,7 @@ def train(
     )
 
     enc, ae = None, None
-    if cfg.controller == "mlp-lstm":
+    if cfg.controller in GRID_ONLY:
         mean, std = _grid_norm(np.concatenate([e.features[:, :N_GRID] for e in train_eps]))
     else:
         ae = _find_autoencoder(cfg, models_dir)
@@ -435,7 +438,7 @@ def train(
         )
         config = {"rdl": asdict(r)}
     else:
-        m = cfg.mlp_lstm
+        m = replace(cfg.mlp_lstm, memory=cfg.controller == "mlp-lstm")
         net = MLPLSTM(N_GRID, m)
         _fit_recurrent(
             net,
