@@ -206,6 +206,15 @@ def test_a_read_only_database_refuses_writes_with_a_clear_error(
     assert refused.status_code == 507, refused.text
     assert "refused a write" in refused.json()["detail"]
     assert "refused a write" in client.get("/api/state").json()["error"], "the page shows it"
+    with client.websocket_connect("/ws") as ws:  # the page records through its WebSocket
+        assert ws.receive_json()["type"] == "hello"
+        ws.send_json({"type": "action", "action": "record"})
+        reply = next(m for m in iter(ws.receive_json, None) if m["type"] != "state")
+        assert reply["type"] == "error" and "refused a write" in reply["error"], reply
+        ws.send_json({"type": "ping"})
+        assert any(m["type"] == "pong" for m in (ws.receive_json() for _ in range(20))), (
+            "the tab stays connected"
+        )
     exclude = {"kind": "exclude", "start": 0, "end": 0}
     edit = client.post(f"/api/episodes/{kept}/edits", json=exclude)
     assert edit.status_code == 507 and "read" in edit.json()["detail"], edit.text

@@ -30,8 +30,10 @@ from typing import Annotated, Any, Literal
 from fastapi import WebSocket, WebSocketDisconnect
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
+from rdlnav.data import StorageError
 from rdlnav.live import LiveSession, SessionError
 from rdlnav.live import commands as cmd
+from rdlnav.world import WorldFileError
 
 __all__ = ["ClientHub"]
 
@@ -215,7 +217,7 @@ class ClientHub:
         self.live.submit(command)
         try:
             result = await asyncio.wait_for(asyncio.wrap_future(command.reply), 30)
-        except (SessionError, TimeoutError) as e:
+        except (SessionError, StorageError, WorldFileError, ValueError, TimeoutError) as e:
             return {"type": "error", "error": str(e) or "the simulation did not answer"}
         return {"type": "ok", "action": msg.action, "result": result}
 
