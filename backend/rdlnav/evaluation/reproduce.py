@@ -499,10 +499,13 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
                 f"recurrent controllers (RDL {falls['rdl']:.1f}, MLP-LSTM "
                 f"{falls['mlp-lstm']:.1f}). For pits, this world is Markov enough for a "
                 "nonlinear net that sees the whole depth grid: what it needs to avoid a pit is "
-                f"in the current frame. Basic SDL's {falls['sdl']:.1f} falls come from its "
-                "linear map of 20 autoencoder and 4 expert features, not from a lack of memory. "
-                "For memory to matter, the world must hide a pit before the robot has to act on "
-                "it; this world does not, so this run cannot show the paper's claim."
+                "in the current frame, or in where the robot now is (having swerved out, it "
+                "sees itself far from the wall and holds that line past the pit, and the "
+                "admissible band does not penalise lingering there). Basic SDL's "
+                f"{falls['sdl']:.1f} falls come from its linear map of 20 autoencoder and 4 "
+                "expert features, not from a lack of memory. For memory to matter, the world "
+                "must make the right action depend on a pit that has left the view; this world "
+                "does not, so this run cannot show the paper's claim."
             )
         elif falls["sdl"] > max(falls["rdl"], falls["mlp-lstm"]):
             ablation = (
