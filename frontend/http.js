@@ -1,14 +1,19 @@
 // JSON over HTTP for the pages: the server's error detail becomes the thrown message.
 
-export async function getJSON(path) {
-  const res = await fetch(path);
-  if (!res.ok) throw new Error((await res.json()).detail || res.statusText);
-  return res.json();
+async function request(path, init) {
+  const res = await fetch(path, init);
+  const data = await res.json().catch(() => ({}));
+  if (!res.ok) {
+    const detail = data.detail === undefined ? res.statusText : data.detail;
+    throw new Error(typeof detail === "string" ? detail : JSON.stringify(detail));
+  }
+  return data;
 }
 
-export async function postJSON(path, body) {
-  const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body || {}) });
-  const data = await res.json();
-  if (!res.ok) throw new Error(typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail));
-  return data;
+export function getJSON(path) {
+  return request(path);
+}
+
+export function postJSON(path, body) {
+  return request(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body || {}) });
 }

@@ -1,5 +1,7 @@
 // The labeler: episode table, timeline with tracks, scrubber, images, map, keyboard labeling.
 
+import { getJSON, postJSON } from "/static/http.js";
+
 const $ = (id) => document.getElementById(id);
 const COLORS = { "-20": "#4fc3f7", "0": "#9e9e9e", "30": "#ff8a65" };
 let sort = "-id";
@@ -14,20 +16,13 @@ let geometry = null;
 
 function say(t) { $("message").textContent = t; }
 
-async function api(path, method = "GET", body) {
-  const res = await fetch(path, { method, headers: { "Content-Type": "application/json" }, body: body ? JSON.stringify(body) : undefined });
-  const data = await res.json().catch(() => ({}));
-  if (!res.ok) throw new Error(typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail));
-  return data;
-}
-
 // -- episode table -------------------------------------------------------------------------------
 
 async function loadTable() {
   const q = new URLSearchParams({ sort });
   for (const [k, id] of [["world", "f-world"], ["tag", "f-tag"], ["split", "f-split"], ["status", "f-status"]]) if ($(id).value) q.set(k, $(id).value);
   if ($("f-deleted").checked) q.set("deleted", "true");
-  const rows = await api(`/api/episodes/table?${q}`);
+  const rows = await getJSON(`/api/episodes/table?${q}`);
   const body = $("episodes");
   body.innerHTML = "";
   for (const r of rows) {
@@ -49,7 +44,7 @@ async function bulk(action) {
   const ids = [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));
   if (!ids.length) { say("select episodes with the checkboxes first"); return; }
   try {
-    await api("/api/episodes/bulk", "POST", { ids, action, value: $("bulk-value").value || null });
+    await postJSON("/api/episodes/bulk", { ids, action, value: $("bulk-value").value || null });
     loadTable();
   } catch (err) { say(err.message); }
 }
@@ -57,7 +52,7 @@ async function bulk(action) {
 async function exportAs(format) {
   const ids = [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));
   try {
-    const r = await api("/api/export", "POST", { format, ids: ids.length ? ids : null });
+    const r = await postJSON("/api/export", { format, ids: ids.length ? ids : null });
     say(`exported ${r.episodes} episodes, ${r.frames} frames to ${r.path}`);
   } catch (err) { say(err.message); }
 }
@@ -73,15 +68,15 @@ async function openEpisode(row) {
   sel = null; anchor = null; cursor = 0;
   await reloadTracks();
   $("scrub").max = Math.max(0, tracks.index.length - 1);
-  try { geometry = await api(`/api/worlds/${row.world}/geometry`); } catch { geometry = null; }
+  try { geometry = await getJSON(`/api/worlds/${row.world}/geometry`); } catch { geometry = null; }
   setCursor(0);
   loadTable();
   $("timeline").focus();
 }
 
 async function reloadTracks() {
-  tracks = await api(`/api/episodes/${episode.id}/tracks`);
-  const edits = await api(`/api/episodes/${episode.id}/edits`);
+  tracks = await getJSON(`/api/episodes/${episode.id}/tracks`);
+  const edits = await getJSON(`/api/episodes/${episode.id}/edits`);
   const body = $("edits"); body.innerHTML = "";
   for (const e of edits.slice().reverse()) {
     const tr = document.createElement("tr");
@@ -156,7 +151,7 @@ function heat(canvasId, values, lo, hi) {
 async function loadGrid(idx) {
   const want = `${episode.id}/${idx}`;
   loadGrid.want = want;
-  const g = await api(`/api/episodes/${episode.id}/grid/${idx}`);
+  const g = await getJSON(`/api/episodes/${episode.id}/grid/${idx}`);
   if (loadGrid.want !== want) return;  // the cursor moved on
   const img = new Image();
   img.onload = () => {
@@ -206,14 +201,14 @@ async function edit(kind, extra = {}) {
   const range = sel || [cursor, cursor];
   const start = tracks.index[range[0]], end = tracks.index[range[1]];
   try {
-    await api(`/api/episodes/${episode.id}/edits`, "POST", { kind, start, end, author: $("author").value || null, ...extra });
+    await postJSON(`/api/episodes/${episode.id}/edits`, { kind, start, end, author: $("author").value || null, ...extra });
     await reloadTracks();
     say(`${kind} ${start}–${end}`);
   } catch (err) { say(err.message); }
 }
 
 async function undoRedo(which) {
-  try { const e = await api(`/api/episodes/${episode.id}/${which}`, "POST"); say(`${which}: ${e.kind} ${e.start}–${e.end}`); await reloadTracks(); }
+  try { const e = await postJSON(`/api/episodes/${episode.id}/${which}`); say(`${which}: ${e.kind} ${e.start}–${e.end}`); await reloadTracks(); }
   catch (err) { say(err.message); }
 }
 
@@ -224,7 +219,7 @@ async function acceptExpert() {
   while (i <= sel[1]) {
     let j = i;
     while (j + 1 <= sel[1] && expert[j + 1] === expert[i]) j++;
-    await api(`/api/episodes/${episode.id}/edits`, "POST", { kind: "command", start: tracks.index[i], end: tracks.index[j], command: expert[i], author: $("author").value || "expert-suggestion" });
+    await postJSON(`/api/episodes/${episode.id}/edits`, { kind: "command", start: tracks.index[i], end: tracks.index[j], command: expert[i], author: $("author").value || "expert-suggestion" });
     i = j + 1;
   }
   await reloadTracks();
@@ -286,13 +281,13 @@ $("play").addEventListener("click", togglePlay);
 $("undo").addEventListener("click", () => undoRedo("undo"));
 $("redo").addEventListener("click", () => undoRedo("redo"));
 $("compare").addEventListener("click", async () => {
-  try { expert = (await api(`/api/episodes/${episode.id}/expert`)).command; $("accept-expert").disabled = false; drawTimeline(); }
+  try { expert = (await getJSON(`/api/episodes/${episode.id}/expert`)).command; $("accept-expert").disabled = false; drawTimeline(); }
   catch (err) { say(err.message); }
 });
 $("accept-expert").addEventListener("click", acceptExpert);
 $("replay").addEventListener("click", async () => {
   try {
-    const r = await api(`/api/episodes/${episode.id}/replay`, "POST");
+    const r = await postJSON(`/api/episodes/${episode.id}/replay`);
     say(`replaying episode ${r.episode_id} (${Math.round(r.seconds)} s) in the 3D view of the drive page`);
     window.open("/", "rdlnav-drive");
   } catch (err) { say(err.message); }
@@ -306,7 +301,7 @@ for (const th of document.querySelectorAll("th[data-sort]")) th.addEventListener
 loadTable().then(async () => {
   const want = new URLSearchParams(location.search).get("episode");
   if (want) {
-    const rows = await api("/api/episodes/table");
+    const rows = await getJSON("/api/episodes/table");
     const row = rows.find((r) => String(r.id) === want);
     if (row) openEpisode(row);
   }
