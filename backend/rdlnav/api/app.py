@@ -20,7 +20,13 @@ from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
 from rdlnav.api.auth import TokenGate
 from rdlnav.api.limits import BodyLimit
 from rdlnav.api.ws import ClientHub
-from rdlnav.data import StorageError, make_engine, mark_interrupted, refused_write
+from rdlnav.data import (
+    StorageError,
+    driver_words,
+    make_engine,
+    mark_interrupted,
+    refused_write,
+)
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
 from rdlnav.live import LiveCfg, LiveSession
 from rdlnav.settings import PROJECT_ROOT, get_settings
@@ -111,9 +117,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
             log.error("%s %s: %s", request.method, request.url.path, refusal)
             return JSONResponse({"detail": str(refusal)}, status_code=507)
         if isinstance(exc, OperationalError):
-            detail = (
-                "the database is unavailable: " + (str(exc.orig).strip().splitlines() or ["?"])[0]
-            )
+            detail = f"the database is unavailable: {driver_words(exc)}"
             log.error("%s %s: %s", request.method, request.url.path, detail)
             return JSONResponse({"detail": detail}, status_code=503)
         raise exc

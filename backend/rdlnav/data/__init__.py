@@ -2,6 +2,7 @@
 
 from rdlnav.data.db import (
     StorageError,
+    driver_words,
     make_engine,
     mark_interrupted,
     refused_write,
@@ -38,6 +39,7 @@ __all__ = [
     "RecorderCfg",
     "RecorderError",
     "StorageError",
+    "driver_words",
     "encode_frame",
     "make_engine",
     "mark_interrupted",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import socket
 import sqlite3
+from collections.abc import Iterable
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from rdlnav.data.tables import Episode
 
 __all__ = [
     "StorageError",
+    "driver_words",
     "make_engine",
     "mark_interrupted",
     "migrate",
@@ -45,13 +47,19 @@ class StorageError(RuntimeError):
         super().__init__(f"the database refused a write ({words}). Is the disk full or read-only?")
 
 
+def driver_words(error: BaseException) -> str:
+    """The first line of what the database driver said (not the SQL SQLAlchemy appends)."""
+    orig = getattr(error, "orig", None) or error
+    return (str(orig).strip().splitlines() or [type(orig).__name__])[0]
+
+
 def refused_write(error: BaseException) -> str | None:
     """The driver's own words if `error` (or what caused it) is a write that storage refused;
     None for any other error."""
     seen: BaseException | None = error
     while seen is not None:
         orig = getattr(seen, "orig", None) or seen
-        words = (str(orig).strip().splitlines() or [type(orig).__name__])[0]
+        words = driver_words(seen)
         sqlstate = getattr(orig, "sqlstate", None)
         if isinstance(sqlstate, str) and sqlstate.startswith(_PG_REFUSED):
             return words
@@ -132,13 +140,21 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def mark_interrupted(engine: Engine) -> list[int]:
-    """Mark episodes left `recording` by a process that is gone as interrupted; returns ids."""
+def mark_interrupted(engine: Engine, ids: Iterable[int] | None = None) -> list[int]:
+    """Mark episodes left `recording` as interrupted; returns their ids.
+
+    Without `ids`: those whose writing process is gone. With `ids`: those episodes, whoever
+    wrote them (a live recorder whose closing write was refused).
+    """
     host = socket.gethostname()
+    query = select(Episode).where(Episode.status == "recording")
+    if ids is not None:
+        query = query.where(Episode.id.in_(list(ids)))  # type: ignore[union-attr]
     done = []
     with Session(engine) as session:
-        for ep in session.exec(select(Episode).where(Episode.status == "recording")).all():
-            if ep.writer_host == host and ep.writer_pid is not None and _alive(ep.writer_pid):
+        for ep in session.exec(query).all():
+            alive = ep.writer_host == host and ep.writer_pid is not None and _alive(ep.writer_pid)
+            if ids is None and alive:
                 continue
             ep.status = "interrupted"
             ep.ended_at = ep.ended_at or datetime.now(UTC)

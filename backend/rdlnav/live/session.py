@@ -24,7 +24,6 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +33,16 @@ from sqlalchemy import Engine, delete
 from sqlmodel import Session
 
 from rdlnav.control import Controller, ExpertController, RandomWalkController
-from rdlnav.data import Episode, Frame, Recorder, RecorderError, StorageError, refused_write
+from rdlnav.data import (
+    Episode,
+    Frame,
+    Recorder,
+    RecorderError,
+    StorageError,
+    driver_words,
+    mark_interrupted,
+    refused_write,
+)
 from rdlnav.learning import LearnedController, ModelError, load_controller
 from rdlnav.live import commands as cmd
 from rdlnav.live.keyboard import KeyboardController
@@ -364,15 +372,10 @@ class LiveSession:
 
     def _close_unclosed(self) -> None:
         """Mark episodes whose closing write was refused as interrupted, where it now works."""
-        for ep_id in sorted(self._unclosed):
-            with contextlib.suppress(Exception), Session(self.engine) as s:
-                ep = s.get(Episode, ep_id)
-                if ep is not None and ep.status == "recording":
-                    ep.status = "interrupted"
-                    ep.ended_at = ep.ended_at or datetime.now(UTC)
-                    s.add(ep)
-                    s.commit()
-                self._unclosed.discard(ep_id)
+        if self._unclosed:
+            with contextlib.suppress(Exception):  # still refused: try again next time
+                mark_interrupted(self.engine, self._unclosed)
+                self._unclosed.clear()
 
     def _stop_recording(self) -> dict[str, int]:
         if not self.recorder.recording:
@@ -475,10 +478,8 @@ class LiveSession:
         if words is not None:
             why = f"the database refused a write ({words})"
             hint = " Is the disk full or read-only?"
-        else:  # not storage: the driver's words, not the whole SQL
-            cause = error.__cause__ or error
-            cause = getattr(cause, "orig", None) or cause
-            why = f"the recorder failed ({(str(cause).strip().splitlines() or ['?'])[0]})"
+        else:
+            why = f"the recorder failed ({driver_words(error.__cause__ or error)})"
             hint = " See the server log."
         self._error = (
             f"recording of episode {ep_id} stopped: {why}; the frames written before it are "
