@@ -43,6 +43,7 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert "| Falling and losing balance |" in report and "| 13 |" in report
     assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
     assert "MLP (no memory)" in report and "![mlp](figures/mlp.png)" in report
+    assert "| controller | falls at pits on the path | falls at outer pits |" in report
     # The evaluation page finds the reproduction's evaluations, grouped.
     stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
     assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp", "mlp-lstm", "rdl", "sdl")]

@@ -448,36 +448,58 @@ def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]])
     return "\n".join(lines)
 
 
+def _outer_pits(spec: WorldSpec) -> list[bool]:
+    """Which pits lie off the band the robot drives in: the ones the expert never swerves for."""
+    from rdlnav.control import ExpertCfg
+    from rdlnav.world.route import Route, expand_fillets
+
+    pits = spec.terrain.pits
+    if not pits:
+        return []
+    _, offsets = Route(expand_fillets(spec.route.points)).project([(p.x, p.y) for p in pits])
+    swerves, desired = ExpertCfg().swerves_for, spec.route.desired_offset_m
+    return [not swerves(o, p.radius, desired) for o, p in zip(offsets, pits, strict=True)]
+
+
+def _falls_by_pit(spec: WorldSpec, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """A run's falls within 1 m of a pit's rim, split into pits on the path and outer pits."""
+    pits = np.array([(p.x, p.y, p.radius) for p in spec.terrain.pits]).reshape(-1, 3)
+    outer = _outer_pits(spec)
+    out: dict[str, Any] = {"on_path": 0, "outer": 0, "elsewhere": 0, "pits": set()}
+    for e in (e for r in runs for e in r.get("events", []) if e["kind"] == "falling"):
+        gap = np.hypot(pits[:, 0] - e["x"], pits[:, 1] - e["y"]) - pits[:, 2]
+        if len(gap) and gap.min() <= 1.0:
+            out["pits"].add(int(gap.argmin()))
+            out["outer" if outer[int(gap.argmin())] else "on_path"] += 1
+        else:
+            out["elsewhere"] += 1
+    return out
+
+
 def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]) -> list[str]:
     """Falls by pit and too-near events by corner: what memory is for, controller by controller."""
-    pits = np.array([(p.x, p.y, p.radius) for p in spec.terrain.pits]).reshape(-1, 3)
     corners = np.array([p[:2] for p in spec.route.points], dtype=float)
+    n_pits, n_outer = len(spec.terrain.pits), sum(_outer_pits(spec))
     lines = [
         "A fall is put at a pit when it happens within 1 m of the pit's rim; a too-near event "
-        "(its first step) at a corner when within 3 m of a corner of the wall. Counts are "
-        "totals over all runs.",
+        "(its first step) at a corner when within 3 m of a corner of the wall. Outer pits lie "
+        f"off the path ({n_outer} of {n_pits} here; the expert never swerves for them, and "
+        "most leave the view on the left before the robot passes them). Counts are totals over "
+        "all runs.",
         "",
-        "| controller | falls at pits | falls elsewhere | pits fallen into | too near at corners "
-        "| too near elsewhere |",
-        "|---|---|---|---|---|---|",
+        "| controller | falls at pits on the path | falls at outer pits | falls elsewhere "
+        "| pits fallen into | too near at corners | too near elsewhere |",
+        "|---|---|---|---|---|---|---|",
     ]
     for kind, runs in by_controller.items():
-        events = [e for r in runs for e in r.get("events", [])]
-        at_pit, elsewhere, which = 0, 0, set()
-        for e in (e for e in events if e["kind"] == "falling"):
-            gap = np.hypot(pits[:, 0] - e["x"], pits[:, 1] - e["y"]) - pits[:, 2]
-            if len(gap) and gap.min() <= 1.0:
-                at_pit += 1
-                which.add(int(gap.argmin()))
-            else:
-                elsewhere += 1
-        near = [e for e in events if e["kind"] == "too_near_wall"]
+        f = _falls_by_pit(spec, runs)
+        near = [e for r in runs for e in r.get("events", []) if e["kind"] == "too_near_wall"]
         at_corner = sum(
             1 for e in near if np.hypot(corners[:, 0] - e["x"], corners[:, 1] - e["y"]).min() <= 3
         )
         lines.append(
-            f"| {LABELS.get(kind, kind)} | {at_pit} | {elsewhere} | {len(which)} of {len(pits)} "
-            f"| {at_corner} | {len(near) - at_corner} |"
+            f"| {LABELS.get(kind, kind)} | {f['on_path']} | {f['outer']} | {f['elsewhere']} "
+            f"| {len(f['pits'])} of {n_pits} | {at_corner} | {len(near) - at_corner} |"
         )
     return lines
 
@@ -492,20 +514,22 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
     if all(k in falls for k in CONTROLLERS):
         recurrent = min(falls["rdl"], falls["mlp-lstm"])
         if "mlp" in falls and falls["mlp"] <= recurrent + std["rdl"] + std["mlp-lstm"]:
+            outer = {k: _falls_by_pit(doc["world_spec"], by_controller[k])["outer"] for k in falls}
             out.append(
-                f"- **Pits here do not need memory.** The MLP without memory (the MLP-LSTM "
-                "with its LSTM replaced by a feedforward layer, trained the same way) fell "
-                f"{falls['mlp']:.1f} +- {std['mlp']:.1f} times a run, no more than the "
-                f"recurrent controllers (RDL {falls['rdl']:.1f}, MLP-LSTM "
-                f"{falls['mlp-lstm']:.1f}). For pits, this world is Markov enough for a "
-                "nonlinear net that sees the whole depth grid: what it needs to avoid a pit is "
-                "in the current frame, or in where the robot now is (having swerved out, it "
-                "sees itself far from the wall and holds that line past the pit, and the "
-                "admissible band does not penalise lingering there). Basic SDL's "
+                "- **Memory does not separate the controllers here.** The MLP without memory "
+                "(the MLP-LSTM with its LSTM replaced by a feedforward layer, trained the same "
+                f"way) fell {falls['mlp']:.1f} +- {std['mlp']:.1f} times a run, no more than "
+                f"the recurrent controllers beyond the spread (RDL {falls['rdl']:.1f}, "
+                f"MLP-LSTM {falls['mlp-lstm']:.1f}). At the outer pits, where avoiding the "
+                "pit ahead needs the memory of one that has left the view, it fell "
+                f"{outer['mlp']} times in all, against {outer['mlp-lstm']} for the MLP-LSTM "
+                f"and {outer['rdl']} for RDL (the table above). At the other pits a nonlinear "
+                "net that sees the whole depth grid finds what it needs in the current frame, "
+                "or in where the robot now is: having swerved out, it sees itself far from the "
+                "wall and holds that line past the pit. So Basic SDL's "
                 f"{falls['sdl']:.1f} falls come from its linear map of 20 autoencoder and 4 "
-                "expert features, not from a lack of memory. For memory to matter, the world "
-                "must make the right action depend on a pit that has left the view; this world "
-                "does not, so this run cannot show the paper's claim."
+                "expert features, not from a lack of memory, and this run cannot show that "
+                "memory is what cuts falls."
             )
         elif falls["sdl"] > max(falls["rdl"], falls["mlp-lstm"]):
             ablation = (
@@ -520,10 +544,12 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
                 f"{falls['mlp-lstm']:.1f} (MLP-LSTM)."
             )
         if abs(falls["rdl"] - falls["mlp-lstm"]) <= max(std["rdl"], std["mlp-lstm"]):
+            how = "more" if falls["rdl"] > falls["mlp-lstm"] else "less"
             out.append(
-                f"- **RDL and MLP-LSTM fall about equally often here** ({falls['rdl']:.1f} and "
-                f"{falls['mlp-lstm']:.1f}), unlike the paper's 1.6 and 15.4: an MLP-LSTM trained "
-                f"end to end on the 96-value depth grid avoids the pits from these "
+                f"- **RDL falls {how} often than the MLP-LSTM here, within the run-to-run "
+                f"spread** ({falls['rdl']:.1f} +- {std['rdl']:.1f} and {falls['mlp-lstm']:.1f} "
+                f"+- {std['mlp-lstm']:.1f}), unlike the paper's 1.6 and 15.4: an MLP-LSTM "
+                "trained end to end on the 96-value depth grid avoids the pits from these "
                 f"{doc['data']['demo_frames']} frames. What it lacks is the guideline "
                 f"features: it is too near the wall {near['mlp-lstm']:.1f} steps a run against "
                 f"RDL's {near['rdl']:.1f}, the paper's ordering."
