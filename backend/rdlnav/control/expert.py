@@ -124,13 +124,12 @@ class ExpertController:
         yaw = math.radians(p.yaw_deg)
         q = np.array([[p.x + c.lookahead_m * math.cos(yaw), p.y + c.lookahead_m * math.sin(yaw)]])
         s_q, d_q = self.world.route.project(q)
-        target = max(self.target_offset(obs.route_s), self.target_offset(float(s_q[0])))
-        cap = self.outer_cap(obs.route_s)
-        target = min(target, cap)
+        own, cap = self.target_offset(obs.route_s), self.outer_cap(obs.route_s)
+        target = min(max(own, self.target_offset(float(s_q[0]))), cap)
         error = float(d_q[0]) - target
         values = self.cfg.commands.values
         # Round convex corners wide: never turn towards the wall while already too close to it.
-        own_error = obs.wall_distance_m - min(self.target_offset(obs.route_s), cap)
+        own_error = obs.wall_distance_m - min(own, cap)
         route_yaw = math.degrees(self.world.route.heading_at(obs.route_s, window_m=0.5))
         swung_out = (p.yaw_deg - route_yaw + 180) % 360 - 180 >= c.max_swing_deg
         if own_error < -2 * c.guard_m:
