@@ -119,6 +119,9 @@ class Simulation:
         self.step_command = 0.0
         self._period_yaw = 0.0
         self.last: Observation | None = None
+        # Arc length of the route where the guideline was last in view: a lost robot goes
+        # back there, not to wherever it wandered (which could skip a stretch of the route).
+        self._last_seen_s: float | None = None
 
     @property
     def control_period_s(self) -> float:
@@ -130,6 +133,7 @@ class Simulation:
         """Put the robot on start pose `start` of the world and begin a new episode."""
         mujoco.mj_resetData(self.model, self.data)
         self.step_index = 0
+        self._last_seen_s = None
         self._place(*self.world.start_pose(start))
         return self._observe(reset=True)
 
@@ -152,10 +156,18 @@ class Simulation:
         self.heading.moving = True
 
     def _supervisor_reset(self) -> None:
-        """Put the robot back on the route a little past where it failed, clear of pits."""
+        """Put the robot back on the route a little past where it failed, clear of pits.
+
+        After a fall that is past the pit it fell into. After a lost trajectory it is past the
+        point where the guideline was last in view: the robot has wandered off since, and
+        putting it on the route nearest to where it wandered would let it skip the stretch of
+        route (and the pits on it) it never drove.
+        """
         route, spec = self.world.route, self.world.spec
         s, _ = route.project(self.data.qpos[self._qadr : self._qadr + 2])
-        s_new = float(s[0]) + self.cfg.reset_ahead_m
+        lost = self.last is not None and self.last.failures.lost_trajectory
+        base = self._last_seen_s if lost and self._last_seen_s is not None else float(s[0])
+        s_new = base + self.cfg.reset_ahead_m
         offset = spec.route.desired_offset_m
         for _ in range(int(route.length / 0.5)):
             x, y, yaw = route.pose_at(s_new, offset)
@@ -287,6 +299,8 @@ class Simulation:
             qpos=d.qpos.copy(),
             qvel=d.qvel.copy(),
         )
+        if features.guideline_visible:
+            self._last_seen_s = float(s[0])
         self.last = obs
         return obs
 
