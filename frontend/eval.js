@@ -95,7 +95,7 @@ function renderBoard(rows) {
   $("board").innerHTML = "";
   for (const r of rows) {
     const tr = el("tr"), f = r.mean.failures, s = r.std.failures;
-    for (const v of [r.rank, r.model, r.controller, r.group || "", `${r.runs} × ${r.steps}`, pm(f.falling, s.falling), pm(f.too_near_wall, s.too_near_wall), pm(f.lost_trajectory, s.lost_trajectory), r.mean.distance_m.toFixed(0)]) tr.appendChild(el("td", v));
+    for (const v of [r.rank, r.model, r.controller, r.group || "", `${r.runs} × ${r.steps}`, pm(f.falling, s.falling), pm(f.too_near_wall, s.too_near_wall), pm(f.lost_trajectory, s.lost_trajectory), r.mean.distance_m.toFixed(0), r.mean.pits_met == null ? "–" : r.mean.pits_met.toFixed(1)]) tr.appendChild(el("td", v));
     const td = el("td"), b = el("button", "Figure"); b.onclick = () => showFigure(r.id, true); td.appendChild(b); tr.appendChild(td);
     $("board").appendChild(tr);
   }

@@ -244,7 +244,8 @@ def _eval(args: argparse.Namespace) -> int:
         f = run["failures"]
         print(
             f"eval: run {run['run']} (start {run['start']}): {run['steps']} steps, "
-            f"{run['distance_m']:.0f} m, falls {f['falling']}, lost {f['lost_trajectory']}, "
+            f"{run['distance_m']:.0f} m, {run['pits_met']} pits met, falls {f['falling']}, "
+            f"lost {f['lost_trajectory']}, "
             f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s",
             file=sys.stderr,
             flush=True,

@@ -175,3 +175,31 @@ def test_table_one_and_the_claim_check() -> None:
     assert claim["holds"] is False
     assert [c["holds"] for c in claim["checks"]] == [False, True, True, True]
     assert check_claim(table_one({"rdl": _runs([1], [1])}))["holds"] is None
+
+
+def test_pits_met_counts_passing_close_by_and_falling_in(tmp_path: Path) -> None:
+    from rdlnav.evaluation.protocol import PitEncounters, RunSpec, run_one
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    # A pit 2 m out from the top wall, which the expert passes at ~0.95 m; one far off.
+    beside = "pits = [{x = 0.0, y = 6.0, radius = 0.4, depth = 0.7}, " + (
+        "{x = 6.5, y = 6.5, radius = 0.4, depth = 0.7}]"
+    )
+    world = write_world(tmp_path, beside)
+    r = run_one(RunSpec(model="expert", world=str(world), index=0, start=0, seed=0, steps=40))
+    assert r["failures"]["falling"] == 0 and r["pits_met"] == 1
+
+    # Straight into a pit on the path: the fall is a meeting, once, not again past the rim.
+    ahead = "pits = [{x = 0.2, y = 4.95, radius = 0.8, depth = 0.7}]"
+    w = load_world(write_world(tmp_path, ahead))
+    sim, pits = Simulation(w), PitEncounters(w)
+    obs = sim.reset(0)
+    falls = 0
+    for _ in range(30):
+        was_falling = obs.failures.falling
+        obs = sim.step(0.0)
+        falls += obs.failures.falling and not was_falling
+        pits.update(obs, fell=obs.failures.falling and not was_falling)
+    sim.close()
+    assert falls >= 1 and pits.met == falls

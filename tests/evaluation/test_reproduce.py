@@ -44,6 +44,9 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
     assert "MLP (no memory)" in report and "![mlp](figures/mlp.png)" in report
     assert "| controller | falls at pits on the path | falls at outer pits |" in report
+    assert "| pits met (per run) | of them fallen into |" in report
+    runs = [r for v in doc["controllers"].values() for r in v["runs"]]
+    assert all(isinstance(r["pits_met"], int) and r["pits_met"] >= 0 for r in runs)
     # The evaluation page finds the reproduction's evaluations, grouped.
     stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
     assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp", "mlp-lstm", "rdl", "sdl")]

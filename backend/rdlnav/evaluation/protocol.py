@@ -18,6 +18,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rdlnav.sim.failures import FAILURE_KEYS
 
 __all__ = ["RunSpec", "default_workers", "run_many", "run_one", "summarize"]
@@ -54,6 +56,49 @@ def _controller(spec: RunSpec, world: Any) -> Any:
     return load_controller(Path(spec.model), Path(spec.model).parent, mode=spec.mode)
 
 
+class PitEncounters:
+    """How many times a run met a pit: drove past it close by, or fell into it.
+
+    Falls are counted per run, so a controller that leaves the route meets fewer pits and
+    falls less for it; falls per pit met compare controllers that met different numbers.
+    Passing close by means crossing the pit's arc length along the route while no farther
+    from its line (its distance from the wall) than its radius plus `margin_m`. A fall
+    into a pit (within 1 m of its rim) counts as meeting it, unless it was just passed.
+    """
+
+    def __init__(self, world: Any, margin_m: float = 1.0) -> None:
+        pits = world.spec.terrain.pits
+        xy = np.array([(p.x, p.y) for p in pits], dtype=float).reshape(-1, 2)
+        self._xy, self._r = xy, np.array([p.radius for p in pits], dtype=float)
+        self._s, self._offset = world.route.project(xy) if len(xy) else (xy[:, 0], xy[:, 0])
+        self._length = world.route.length
+        self._margin = margin_m
+        self._last_s: float | None = None
+        self._last_met: dict[int, int] = {}
+        self.met = 0
+
+    def _count(self, i: int, step: int) -> None:
+        if step - self._last_met.get(i, -(10**9)) > 25:  # ~10 s: once per pass
+            self.met += 1
+        self._last_met[i] = step
+
+    def update(self, obs: Any, *, fell: bool) -> None:
+        if fell and len(self._r):
+            gap = np.hypot(*(self._xy - (obs.pose.x, obs.pose.y)).T) - self._r
+            if gap.min() <= 1.0:  # a fall into a pit, not a tip-over on a slope
+                self._count(int(gap.argmin()), obs.step)
+        last, self._last_s = self._last_s, None if obs.reset else obs.route_s
+        if last is None or obs.reset or not len(self._r):
+            return
+        gain = (obs.route_s - last + self._length / 2) % self._length - self._length / 2
+        if not 0.0 < gain < 1.0:  # a step covers ~0.2 m; more is a jump
+            return
+        ahead = (self._s - last) % self._length
+        beside = np.abs(obs.wall_distance_m - self._offset) < self._r + self._margin
+        for i in np.flatnonzero((ahead > 0) & (ahead <= gain) & beside):
+            self._count(int(i), obs.step)
+
+
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Drive one run; returns its failure counts, distance, path and failure events."""
     import torch
@@ -71,9 +116,11 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     controller = _controller(spec, world)
     events: list[dict[str, Any]] = []
     active = dict.fromkeys(EVENT_KEYS, False)
+    pits = PitEncounters(world)
 
     def hook(obs: Any, _command: float) -> None:
         flags = obs.failures.as_dict()
+        pits.update(obs, fell=flags["falling"] and not active["falling"])
         for key in EVENT_KEYS:
             if flags[key] and not active[key]:
                 events.append(
@@ -95,6 +142,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "run": spec.index,
         "start": spec.start,
         "seed": spec.seed,
+        "pits_met": pits.met,
         "events": events,
         "path": path,
         "wall_s": round(time.perf_counter() - t0, 2),
@@ -161,7 +209,9 @@ def summarize(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     for key in FAILURE_KEYS:
         m, s = _mean_std([r["failures"][key] for r in runs])
         mean["failures"][key], std["failures"][key] = round(m, 3), round(s, 3)
-    for key in ("distance_m", "steps"):
+    for key in ("distance_m", "steps", "pits_met"):
+        if not all(key in r for r in runs):
+            continue  # pits_met: runs stored before it was counted
         m, s = _mean_std([r[key] for r in runs])
         mean[key], std[key] = round(m, 3), round(s, 3)
     return {"mean": mean, "std": std}

@@ -412,16 +412,18 @@ def _report(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]])
         "## Runs",
         "",
         "| controller | run | model | start | falls | lost | too near "
-        "| no visible | too far | distance (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| no visible | too far | distance (m) | pits met |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for kind, runs in by_controller.items():
         for r in runs:
             f = r["failures"]
+            pits = r.get("pits_met", "–")
             lines.append(
                 f"| {LABELS.get(kind, kind)} | {r['run']} | {r.get('model_id') or 'expert'} | "
                 f"{r['start']} | {f['falling']} | {f['lost_trajectory']} | {f['too_near_wall']} "
-                f"| {f['no_visible_trajectory']} | {f['too_far_wall']} | {r['distance_m']:.0f} |"
+                f"| {f['no_visible_trajectory']} | {f['too_far_wall']} | {r['distance_m']:.0f} "
+                f"| {pits} |"
             )
     lines += ["", "## Trajectories (as the paper's Fig. 8)", ""]
     for kind, path in doc["figures"].items():
@@ -476,6 +478,18 @@ def _falls_by_pit(spec: WorldSpec, runs: list[dict[str, Any]]) -> dict[str, Any]
     return out
 
 
+def _pits_met(by_controller: dict[str, list[dict[str, Any]]]) -> dict[str, dict[str, float]]:
+    """Per controller: pits met per run and the share fallen into; {} for runs stored before."""
+    out = {}
+    for kind, runs in by_controller.items():
+        met = [r["pits_met"] for r in runs if "pits_met" in r]
+        if not runs or len(met) < len(runs) or sum(met) <= 0:
+            return {}
+        falls = sum(r["failures"]["falling"] for r in runs)
+        out[kind] = {"per_run": float(np.mean(met)), "fall_rate": falls / sum(met)}
+    return out
+
+
 def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]) -> list[str]:
     """Falls by pit and too-near events by corner: what memory is for, controller by controller."""
     corners = np.array([p[:2] for p in spec.route.points], dtype=float)
@@ -485,21 +499,30 @@ def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]
         "(its first step) at a corner when within 3 m of a corner of the wall. Outer pits lie "
         f"off the path ({n_outer} of {n_pits} here; the expert never swerves for them, and "
         "most leave the view on the left before the robot passes them). Counts are totals over "
-        "all runs.",
+        "all runs. A pit is met when the robot drives past it within 1 m of its rim's line "
+        "along the wall, or falls into it: a controller that leaves the route meets fewer "
+        "pits, so the share of pits met that it fell into compares controllers that met "
+        "different numbers.",
         "",
         "| controller | falls at pits on the path | falls at outer pits | falls elsewhere "
-        "| pits fallen into | too near at corners | too near elsewhere |",
-        "|---|---|---|---|---|---|---|",
+        "| pits fallen into | too near at corners | too near elsewhere "
+        "| pits met (per run) | of them fallen into |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    met = _pits_met(by_controller)
     for kind, runs in by_controller.items():
         f = _falls_by_pit(spec, runs)
         near = [e for r in runs for e in r.get("events", []) if e["kind"] == "too_near_wall"]
         at_corner = sum(
             1 for e in near if np.hypot(corners[:, 0] - e["x"], corners[:, 1] - e["y"]).min() <= 3
         )
+        per_run, share = "–", "–"
+        if kind in met:
+            per_run, share = f"{met[kind]['per_run']:.1f}", f"{100 * met[kind]['fall_rate']:.0f}%"
         lines.append(
             f"| {LABELS.get(kind, kind)} | {f['on_path']} | {f['outer']} | {f['elsewhere']} "
-            f"| {len(f['pits'])} of {n_pits} | {at_corner} | {len(near) - at_corner} |"
+            f"| {len(f['pits'])} of {n_pits} | {at_corner} | {len(near) - at_corner} "
+            f"| {per_run} | {share} |"
         )
     return lines
 
@@ -554,6 +577,19 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
                 f"features: it is too near the wall {near['mlp-lstm']:.1f} steps a run against "
                 f"RDL's {near['rdl']:.1f}, the paper's ordering."
             )
+    met = _pits_met(by_controller)
+    if met and all(k in met for k in CONTROLLERS):
+        listing = ", ".join(
+            f"{LABELS.get(k, k)} {v['per_run']:.1f} ({100 * v['fall_rate']:.0f}% fallen into)"
+            for k, v in met.items()
+        )
+        out.append(
+            "- **Pits met.** Falls count per run, and a controller that leaves the route (or is "
+            "lost and put back) meets fewer pits. Pits met per run: "
+            f"{listing}. By this rate RDL falls into "
+            f"{'fewer' if met['rdl']['fall_rate'] < met['mlp-lstm']['fall_rate'] else 'more'} "
+            "of the pits it meets than the MLP-LSTM."
+        )
     if "sdl" in near and "rdl" in near and near["sdl"] < near["rdl"]:
         out.append(
             f"- **Basic SDL is rarely too near the wall** ({near['sdl']:.1f} steps a run; the "
