@@ -399,9 +399,12 @@ def _parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train a controller on recorded episodes")
     tr.add_argument(
         "--controller",
-        choices=("sdl", "rdl", "mlp-lstm", "mlp"),
+        # rdlnav.learning.kinds.CONTROLLER_KINDS, spelled out: importing it loads torch.
+        choices=("sdl", "rdl", "mlp-lstm", "mlp", "rdl-grid"),
         required=True,
-        help="mlp: the MLP-LSTM without its LSTM (an ablation: no memory)",
+        help="ablations: mlp, the MLP-LSTM without its LSTM (no memory); rdl-grid, RDL "
+        "without the autoencoder (the 96 grid values and 4 expert features into the Elman "
+        "layer)",
     )
     tr.add_argument("--db", default=None, help=DB_HELP)
     tr.add_argument(

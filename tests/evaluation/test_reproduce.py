@@ -26,8 +26,8 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert last["out"] == str(out) and set(last["timings_s"]) >= {"data", "train", "eval"}
 
     doc = json.loads((out / "results.json").read_text())
-    assert set(doc["controllers"]) == {"sdl", "rdl", "mlp-lstm", "mlp", "expert"}
-    for kind in ("sdl", "rdl", "mlp-lstm", "mlp"):
+    assert set(doc["controllers"]) == {"sdl", "rdl", "mlp-lstm", "mlp", "rdl-grid", "expert"}
+    for kind in ("sdl", "rdl", "mlp-lstm", "mlp", "rdl-grid"):
         runs = doc["controllers"][kind]["runs"]
         assert len(runs) == 2, "one run per seed"
         assert [r["start"] for r in runs] == [0, 1]
@@ -49,7 +49,9 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert all(isinstance(r["pits_met"], int) and r["pits_met"] >= 0 for r in runs)
     # The evaluation page finds the reproduction's evaluations, grouped.
     stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
-    assert stored == [f"{doc['group']}-{k}" for k in ("expert", "mlp", "mlp-lstm", "rdl", "sdl")]
+    kinds = ("expert", "mlp", "mlp-lstm", "rdl", "rdl-grid", "sdl")
+    assert stored == [f"{doc['group']}-{k}" for k in kinds]
+    assert "RDL without autoencoder" in report and "**What the autoencoder does.**" in report
 
     again = subprocess.run(
         [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out)],

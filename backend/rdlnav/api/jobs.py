@@ -18,6 +18,7 @@ from rdlnav.data import JOB_ACTIVE, Job, JobEvent, JobPublic
 from rdlnav.evaluation import resolve_model
 from rdlnav.learning import ModelError, TrainCfg, list_models, load_record, parse_selector
 from rdlnav.learning.dataset import SelectorError
+from rdlnav.learning.kinds import ControllerKind
 from rdlnav.world import list_worlds
 
 __all__ = ["router"]
@@ -31,7 +32,7 @@ class TrainRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     kind: Literal["train"] = "train"
-    controller: Literal["sdl", "rdl", "mlp-lstm", "mlp"] = "rdl"
+    controller: ControllerKind = "rdl"
     episodes: str | None = Field(
         default=None, max_length=500, description="selector, e.g. world=train,tag=demo"
     )

@@ -45,7 +45,7 @@ from rdlnav.evaluation.table import (
     markdown_table,
     table_one,
 )
-from rdlnav.learning.train import GRID_ONLY
+from rdlnav.learning.train import NO_ENCODER
 from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
@@ -157,7 +157,7 @@ def _train_all(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[
     }
     jobs = [base | {"controller": c, "seed": s} for c in cfg.controllers for s in cfg.seeds]
     # The first job that needs the autoencoder trains it; every other one reuses it (frozen).
-    first = next((j for j in jobs if j["controller"] not in GRID_ONLY), None)
+    first = next((j for j in jobs if j["controller"] not in NO_ENCODER), None)
     out: list[dict[str, Any]] = []
     if first is not None:
         jobs.remove(first)
@@ -577,6 +577,8 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
                 f"features: it is too near the wall {near['mlp-lstm']:.1f} steps a run against "
                 f"RDL's {near['rdl']:.1f}, the paper's ordering."
             )
+    if "rdl-grid" in falls and "rdl" in falls:
+        out.append(_encoder_finding(falls, std, near, cells["too_near_wall"]))
     met = _pits_met(by_controller)
     if met and all(k in met for k in CONTROLLERS):
         listing = ", ".join(
@@ -609,6 +611,34 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
         "and recoveries are seen but not imitated.",
     ]
     return out
+
+
+def _encoder_finding(
+    falls: dict[str, float],
+    std: dict[str, float],
+    near: dict[str, float],
+    near_cells: dict[str, dict[str, float]],
+) -> str:
+    """What RDL's autoencoder costs or buys, from the ablation that feeds the grid instead."""
+    g, r = falls["rdl-grid"], falls["rdl"]
+    spread = std["rdl-grid"] + std["rdl"]
+    if r - g > spread:
+        verdict = "fewer than RDL beyond the spread: the 20 frozen encoder features lose pits"
+    elif g - r > spread:
+        verdict = "more than RDL beyond the spread: the encoder's features help it avoid pits"
+    else:
+        verdict = f"against RDL's {r:.1f}, within the spread"
+    wall = ""
+    if near["rdl-grid"] > near["rdl"] + near_cells["rdl"]["std"] + near_cells["rdl-grid"]["std"]:
+        wall = (
+            f" But it was too near the wall {near['rdl-grid']:.1f} steps a run against RDL's "
+            f"{near['rdl']:.1f}: the encoder's features keep the wall better than the raw grid."
+        )
+    return (
+        "- **What the autoencoder does.** RDL without it (the same Elman layer fed the 96 "
+        f"standardised grid values and the 4 expert features) fell {g:.1f} +- "
+        f"{std['rdl-grid']:.1f} times a run, {verdict}.{wall}"
+    )
 
 
 def _cut(other: float, rdl: float) -> str:

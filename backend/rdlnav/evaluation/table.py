@@ -19,12 +19,15 @@ __all__ = [
 ]
 
 CONTROLLERS = ("sdl", "rdl", "mlp-lstm")  # the paper's
-ABLATIONS = ("mlp",)  # ours: the MLP-LSTM without its LSTM, to test whether memory is needed
+# Ours: the MLP-LSTM without its LSTM, to test whether memory is needed, and RDL without its
+# autoencoder (the grid straight into the Elman layer), to test what the encoder costs.
+ABLATIONS = ("mlp", "rdl-grid")
 LABELS = {
     "sdl": "Basic SDL",
     "rdl": "RDL",
     "mlp-lstm": "MLP-LSTM",
     "mlp": "MLP (no memory)",
+    "rdl-grid": "RDL without autoencoder",
     "expert": "Expert",
 }
 ROWS = {  # every key of rdlnav.sim.failures.FAILURE_KEYS, the paper's two first

@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from rdlnav.control import COMMANDS, OutputMode
+from rdlnav.learning.kinds import CONTROLLER_KINDS, ELMAN, NO_ENCODER
 from rdlnav.learning.nets import MLPLSTM, ElmanRDL, Encoder, MLPLSTMCfg
 from rdlnav.learning.registry import ModelError, ModelRecord, load_record, load_tensors
 from rdlnav.sim import Observation
@@ -25,7 +26,7 @@ class LearnedController:
     """Drives with an SDL, RDL, MLP-LSTM or MLP model; keeps the recurrent state between steps."""
 
     def __init__(self, record: ModelRecord, *, mode: OutputMode | None = None) -> None:
-        if record.kind not in ("sdl", "rdl", "mlp-lstm", "mlp"):
+        if record.kind not in CONTROLLER_KINDS:
             raise ModelError(f"model {record.id} is a {record.kind}, not a controller")
         record.check_layout()
         self.record = record
@@ -45,14 +46,14 @@ class LearnedController:
             else None
         )
         self._encoder: Encoder | None = None
-        if record.kind not in ("mlp-lstm", "mlp"):
+        if record.kind not in NO_ENCODER:
             self._encoder = Encoder(tuple(record.config["autoencoder"]["widths"]))
             self._encoder.load_state_dict(_part(tensors, "encoder."))
             self._encoder.eval()
         n_in = int(record.config["n_inputs"])
         if record.kind == "sdl":
             self._net: torch.nn.Module = torch.nn.Linear(n_in, 1)
-        elif record.kind == "rdl":
+        elif record.kind in ELMAN:
             self._net = ElmanRDL(n_in, int(record.config["rdl"]["hidden"]))
         else:
             cfg = record.config["mlp_lstm"]
@@ -77,7 +78,9 @@ class LearnedController:
     def raw_output(self, features: np.ndarray) -> float:
         """The network's real-valued output in degrees for one feature vector."""
         grid = torch.from_numpy(((features[:N_GRID] - self._mean) / self._std)[None])
-        if self._encoder is None:
+        if self.record.kind == "rdl-grid":
+            x = torch.cat([grid, torch.from_numpy(features[None, N_GRID:])], 1)
+        elif self._encoder is None:
             x = grid
         else:
             x = torch.cat([self._encoder(grid), torch.from_numpy(features[None, N_GRID:])], 1)

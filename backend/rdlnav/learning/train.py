@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
@@ -26,6 +26,7 @@ from rdlnav.learning.dataset import (
     parse_selector,
     split_episodes,
 )
+from rdlnav.learning.kinds import ELMAN, GRID_ONLY, NO_ENCODER, ControllerKind
 from rdlnav.learning.nets import (
     MLPLSTM,
     Autoencoder,
@@ -45,12 +46,8 @@ from rdlnav.learning.registry import (
     save_model,
 )
 
-__all__ = ["GRID_ONLY", "Cancelled", "TrainCfg", "train", "train_autoencoder"]
+__all__ = ["GRID_ONLY", "NO_ENCODER", "Cancelled", "TrainCfg", "train", "train_autoencoder"]
 
-ControllerKind = Literal["sdl", "rdl", "mlp-lstm", "mlp"]
-# The controllers that read the depth grid end to end, without the autoencoder or the expert
-# features: the MLP-LSTM baseline and its memoryless ablation (the same net, no LSTM).
-GRID_ONLY = ("mlp-lstm", "mlp")
 Progress = Callable[[dict[str, Any]], None]
 N_GRID = 96
 SCALE = 30.0  # commands are learned in units of 30 degrees
@@ -191,6 +188,8 @@ def _inputs(
     grid = (ep.features[:, :N_GRID] - mean) / std
     if kind in GRID_ONLY:
         return grid.astype(np.float32)
+    if kind == "rdl-grid":
+        return np.concatenate([grid, ep.features[:, N_GRID:]], axis=1).astype(np.float32)
     assert enc is not None
     with torch.no_grad():
         h = enc(torch.from_numpy(grid.astype(np.float32))).numpy()
@@ -373,7 +372,7 @@ def train(
     )
 
     enc, ae = None, None
-    if cfg.controller in GRID_ONLY:
+    if cfg.controller in NO_ENCODER:
         mean, std = _grid_norm(np.concatenate([e.features[:, :N_GRID] for e in train_eps]))
     else:
         ae = _find_autoencoder(cfg, models_dir)
@@ -406,7 +405,7 @@ def train(
 
     train_seqs, val_seqs = seqs(train_eps), seqs(val_eps)
     in_norm: dict[str, list[float]] = {}
-    if cfg.controller == "rdl" and cfg.rdl.standardize_inputs:
+    if cfg.controller in ELMAN and cfg.rdl.standardize_inputs:
         x = np.concatenate([x for x, _ in train_seqs])
         in_mean, in_std = x.mean(axis=0), np.maximum(x.std(axis=0), 1e-3)
         in_norm = {"input_mean": in_mean.tolist(), "input_std": in_std.tolist()}
@@ -421,7 +420,7 @@ def train(
     if cfg.controller == "sdl":
         net = _fit_sdl(train_seqs)
         config: dict[str, Any] = {}
-    elif cfg.controller == "rdl":
+    elif cfg.controller in ELMAN:
         net = ElmanRDL(train_seqs[0][0].shape[1], cfg.rdl.hidden)
         r = cfg.rdl
         _fit_recurrent(
