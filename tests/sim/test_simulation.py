@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from rdlnav.sim import Simulation
@@ -63,26 +61,21 @@ def test_steep_slope_loses_balance(tmp_path) -> None:  # noqa: ANN001
 def test_a_lost_robot_goes_back_where_it_last_saw_the_guideline(tmp_path) -> None:  # noqa: ANN001
     """Not to the route point nearest to where it wandered: that would skip route it never
     drove, and the pits on it."""
-    text = TINY_WORLD.format(extra_terrain="") + "[failures]\nlost_after_steps = 2\n"
+    text = TINY_WORLD.format(extra_terrain="") + "[failures]\nlost_after_steps = 12\n"
     sim = Simulation(load_world(write_world(tmp_path, text=text)))
     obs = sim.reset(0)  # s = 1.0 at (-3, 4.95), heading +x along the wall
-    for _ in range(2):
-        obs = sim.step(0.0)
-    assert obs.features.guideline_visible and obs.route_s < 2.0
-    # It wanders off: now at (2, 7), facing away from the wall. The nearest route point is
-    # s = 6, at (2, 4).
-    q = obs.qpos.copy()
-    a = sim._qadr
-    q[a : a + 2] = (2.0, 7.0)
-    q[a + 3 : a + 7] = (math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4))
-    sim.show_state(q)
-    for _ in range(10):
-        obs = sim.step(0.0)
+    seen_s = obs.route_s
+    # It turns 60 degrees away from the wall and drives on, out of sight of the guideline,
+    # along the route as well as away from it.
+    for command in [30.0, 30.0] + [0.0] * 20:
+        obs = sim.step(command)
+        if obs.features.guideline_visible:
+            seen_s = obs.route_s
         if obs.failures.lost_trajectory:
             break
     assert obs.failures.lost_trajectory
+    assert obs.route_s - seen_s > 0.8, "it got on along the route while lost"
     back = sim.step(0.0)
     assert back.reset and back.features.guideline_visible
-    # Put down 2 m past where the guideline was last in view (s ~ 1.3), not past s = 6.
-    assert back.route_s == pytest.approx(1.3 + 2.0, abs=0.6)
+    assert back.route_s == pytest.approx(seen_s + 2.0, abs=0.3)
     sim.close()

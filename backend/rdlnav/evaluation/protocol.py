@@ -87,9 +87,9 @@ class PitEncounters:
             gap = np.hypot(*(self._xy - (obs.pose.x, obs.pose.y)).T) - self._r
             if gap.min() <= 1.0:  # a fall into a pit, not a tip-over on a slope
                 self._count(int(gap.argmin()), obs.step)
-        last, self._last_s = self._last_s, None if obs.reset else obs.route_s
+        last, self._last_s = self._last_s, obs.route_s
         if last is None or obs.reset or not len(self._r):
-            return
+            return  # a reset moves the robot: the jump to it passes nothing
         gain = (obs.route_s - last + self._length / 2) % self._length - self._length / 2
         if not 0.0 < gain < 1.0:  # a step covers ~0.2 m; more is a jump
             return
@@ -100,7 +100,7 @@ class PitEncounters:
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
-    """Drive one run; returns its failure counts, distance, path and failure events."""
+    """Drive one run; returns its failure counts, distance, pits met, path and events."""
     import torch
 
     from rdlnav.control import rollout
@@ -203,7 +203,8 @@ def _mean_std(values: Sequence[float]) -> tuple[float, float]:
 
 
 def summarize(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Mean and sample standard deviation over runs of each failure count and the distance."""
+    """Mean and sample standard deviation over runs of each failure count, the distance, the
+    steps and (where every run has it) the pits met."""
     mean: dict[str, Any] = {"failures": {}}
     std: dict[str, Any] = {"failures": {}}
     for key in FAILURE_KEYS:

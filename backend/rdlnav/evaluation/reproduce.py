@@ -478,15 +478,19 @@ def _falls_by_pit(spec: WorldSpec, runs: list[dict[str, Any]]) -> dict[str, Any]
     return out
 
 
-def _pits_met(by_controller: dict[str, list[dict[str, Any]]]) -> dict[str, dict[str, float]]:
-    """Per controller: pits met per run and the share fallen into; {} for runs stored before."""
-    out = {}
+def _pits_met(
+    spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]
+) -> dict[str, dict[str, Any]]:
+    """Per controller: pits met per run and the share of them fallen into (None if it met
+    none). Controllers whose runs were stored before pits were counted are left out."""
+    out: dict[str, dict[str, Any]] = {}
     for kind, runs in by_controller.items():
-        met = [r["pits_met"] for r in runs if "pits_met" in r]
-        if not runs or len(met) < len(runs) or sum(met) <= 0:
-            return {}
-        falls = sum(r["failures"]["falling"] for r in runs)
-        out[kind] = {"per_run": float(np.mean(met)), "fall_rate": falls / sum(met)}
+        if not runs or not all("pits_met" in r for r in runs):
+            continue
+        met = sum(r["pits_met"] for r in runs)
+        f = _falls_by_pit(spec, runs)  # falls into pits only, not tip-overs elsewhere
+        rate = (f["on_path"] + f["outer"]) / met if met else None
+        out[kind] = {"per_run": met / len(runs), "fall_rate": rate}
     return out
 
 
@@ -509,7 +513,7 @@ def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]
         "| pits met (per run) | of them fallen into |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    met = _pits_met(by_controller)
+    met = _pits_met(spec, by_controller)
     for kind, runs in by_controller.items():
         f = _falls_by_pit(spec, runs)
         near = [e for r in runs for e in r.get("events", []) if e["kind"] == "too_near_wall"]
@@ -518,7 +522,7 @@ def _diagnostics(spec: WorldSpec, by_controller: dict[str, list[dict[str, Any]]]
         )
         per_run, share = "–", "–"
         if kind in met:
-            per_run, share = f"{met[kind]['per_run']:.1f}", f"{100 * met[kind]['fall_rate']:.0f}%"
+            per_run, share = f"{met[kind]['per_run']:.1f}", _share(met[kind]["fall_rate"])
         lines.append(
             f"| {LABELS.get(kind, kind)} | {f['on_path']} | {f['outer']} | {f['elsewhere']} "
             f"| {len(f['pits'])} of {n_pits} | {at_corner} | {len(near) - at_corner} "
@@ -579,19 +583,23 @@ def _findings(doc: dict[str, Any], by_controller: dict[str, list[dict[str, Any]]
             )
     if "rdl-grid" in falls and "rdl" in falls:
         out.append(_encoder_finding(falls, std, near, cells["too_near_wall"]))
-    met = _pits_met(by_controller)
-    if met and all(k in met for k in CONTROLLERS):
+    met = _pits_met(doc["world_spec"], by_controller)
+    if all(k in met for k in CONTROLLERS):
         listing = ", ".join(
-            f"{LABELS.get(k, k)} {v['per_run']:.1f} ({100 * v['fall_rate']:.0f}% fallen into)"
+            f"{LABELS.get(k, k)} {v['per_run']:.1f} ({_share(v['fall_rate'])} fallen into)"
             for k, v in met.items()
         )
+        rdl, mlp_lstm = met["rdl"]["fall_rate"], met["mlp-lstm"]["fall_rate"]
         out.append(
             "- **Pits met.** Falls count per run, and a controller that leaves the route (or is "
-            "lost and put back) meets fewer pits. Pits met per run: "
-            f"{listing}. By this rate RDL falls into "
-            f"{'fewer' if met['rdl']['fall_rate'] < met['mlp-lstm']['fall_rate'] else 'more'} "
-            "of the pits it meets than the MLP-LSTM."
+            f"lost and put back) meets fewer pits. Pits met per run: {listing}."
         )
+        if rdl is not None and mlp_lstm is not None:
+            if rdl == mlp_lstm:
+                out[-1] += " RDL falls into the same share of the pits it meets as the MLP-LSTM."
+            else:
+                than = "fewer" if rdl < mlp_lstm else "more"
+                out[-1] += f" RDL falls into {than} of the pits it meets than the MLP-LSTM."
     if "sdl" in near and "rdl" in near and near["sdl"] < near["rdl"]:
         out.append(
             f"- **Basic SDL is rarely too near the wall** ({near['sdl']:.1f} steps a run; the "
@@ -639,6 +647,10 @@ def _encoder_finding(
         f"standardised grid values and the 4 expert features) fell {g:.1f} +- "
         f"{std['rdl-grid']:.1f} times a run, {verdict}.{wall}"
     )
+
+
+def _share(rate: float | None) -> str:
+    return "–" if rate is None else f"{100 * rate:.0f}%"
 
 
 def _cut(other: float, rdl: float) -> str:

@@ -23,7 +23,7 @@ def _part(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tens
 
 
 class LearnedController:
-    """Drives with an SDL, RDL, MLP-LSTM or MLP model; keeps the recurrent state between steps."""
+    """Drives with any learned controller (CONTROLLER_KINDS); keeps the recurrent state."""
 
     def __init__(self, record: ModelRecord, *, mode: OutputMode | None = None) -> None:
         if record.kind not in CONTROLLER_KINDS:

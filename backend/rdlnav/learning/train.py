@@ -1,8 +1,10 @@
-"""Training: the autoencoder, then SDL (least squares), RDL (BPTT) or MLP-LSTM (end to end).
+"""Training: the autoencoder, then SDL (least squares), RDL (BPTT) or MLP-LSTM (end to end),
+or one of the ablations (MLP without memory, RDL without autoencoder; see kinds.py).
 
 `train(cfg, ...)` reads top to bottom: load and split the episodes, get a frozen encoder (reuse
-a compatible one or train it), fit the controller, evaluate it on the validation episodes,
-register it. Progress goes to a callback as dicts, so the CLI prints it and a job stores it.
+a compatible one or train it; only SDL and RDL use one), fit the controller, evaluate it on
+the validation episodes, register it. Progress goes to a callback as dicts, so the CLI prints
+it and a job stores it.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ A control step is: the controller reads the latest Observation and returns a com
 sets the target heading, runs the physics for one control period with the heading controller at
 100 Hz, renders the camera, computes features and failure flags, and returns the next
 Observation. When an observation shows a fall or a lost trajectory, the next `step` is the
-supervisor's: it puts the robot back on the route past the failure instead of driving.
+supervisor's: it puts the robot back on the route instead of driving, past the pit it fell
+into or past where it last saw the guideline.
 
 Only the thread that created a Simulation may call it (it owns MjData and a GL context).
 """
@@ -161,11 +162,13 @@ class Simulation:
         After a fall that is past the pit it fell into. After a lost trajectory it is past the
         point where the guideline was last in view: the robot has wandered off since, and
         putting it on the route nearest to where it wandered would let it skip the stretch of
-        route (and the pits on it) it never drove.
+        route (and the pits on it) it never drove. The place it is put down counts as seen, so
+        a robot lost again before it sees the guideline still gets on, 2 m at a time.
         """
         route, spec = self.world.route, self.world.spec
         s, _ = route.project(self.data.qpos[self._qadr : self._qadr + 2])
-        lost = self.last is not None and self.last.failures.lost_trajectory
+        flags = self.last.failures if self.last is not None else None
+        lost = flags is not None and flags.lost_trajectory and not flags.falling
         base = self._last_seen_s if lost and self._last_seen_s is not None else float(s[0])
         s_new = base + self.cfg.reset_ahead_m
         offset = spec.route.desired_offset_m
@@ -178,6 +181,7 @@ class Simulation:
                 break
             s_new += 0.5
         self._place(x, y, yaw)
+        self._last_seen_s = s_new % route.length
 
     # -- stepping ----------------------------------------------------------------------------
 
@@ -250,6 +254,7 @@ class Simulation:
 
     def show_state(self, qpos: np.ndarray) -> None:
         """Put the model in a recorded configuration (for replay); no physics runs."""
+        self._last_seen_s = None  # moved by hand: where it last saw the guideline is moot
         self.data.qpos[:] = qpos
         self.data.qvel[:] = 0
         mujoco.mj_forward(self.model, self.data)
