@@ -22,7 +22,15 @@ import numpy as np
 
 from rdlnav.sim.failures import FAILURE_KEYS
 
-__all__ = ["RunSpec", "default_workers", "run_many", "run_one", "summarize"]
+__all__ = [
+    "PitEncounters",
+    "RunSpec",
+    "default_workers",
+    "pit_fallen_into",
+    "run_many",
+    "run_one",
+    "summarize",
+]
 
 # Failures drawn on the trajectory figure, each at the step where an event of it begins.
 EVENT_KEYS = ("falling", "lost_trajectory", "too_near_wall")
@@ -56,6 +64,15 @@ def _controller(spec: RunSpec, world: Any) -> Any:
     return load_controller(Path(spec.model), Path(spec.model).parent, mode=spec.mode)
 
 
+def pit_fallen_into(xy: np.ndarray, radii: np.ndarray, x: float, y: float) -> int | None:
+    """The pit a fall at (x, y) went into: the nearest, if within 1 m of its rim; else None
+    (a tip-over on a slope, say)."""
+    if not len(radii):
+        return None
+    gap = np.hypot(xy[:, 0] - x, xy[:, 1] - y) - radii
+    return int(gap.argmin()) if gap.min() <= 1.0 else None
+
+
 class PitEncounters:
     """How many times a run met a pit: drove past it close by, or fell into it.
 
@@ -83,10 +100,10 @@ class PitEncounters:
         self._last_met[i] = step
 
     def update(self, obs: Any, *, fell: bool) -> None:
-        if fell and len(self._r):
-            gap = np.hypot(*(self._xy - (obs.pose.x, obs.pose.y)).T) - self._r
-            if gap.min() <= 1.0:  # a fall into a pit, not a tip-over on a slope
-                self._count(int(gap.argmin()), obs.step)
+        if fell:
+            pit = pit_fallen_into(self._xy, self._r, obs.pose.x, obs.pose.y)
+            if pit is not None:
+                self._count(pit, obs.step)
         last, self._last_s = self._last_s, obs.route_s
         if last is None or obs.reset or not len(self._r):
             return  # a reset moves the robot: the jump to it passes nothing

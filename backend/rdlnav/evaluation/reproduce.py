@@ -35,7 +35,13 @@ from typing import Any
 import numpy as np
 
 from rdlnav.evaluation.figure import draw_trajectories
-from rdlnav.evaluation.protocol import RunSpec, default_workers, run_many, summarize
+from rdlnav.evaluation.protocol import (
+    RunSpec,
+    default_workers,
+    pit_fallen_into,
+    run_many,
+    summarize,
+)
 from rdlnav.evaluation.table import (
     ABLATIONS,
     CONTROLLERS,
@@ -465,16 +471,17 @@ def _outer_pits(spec: WorldSpec) -> list[bool]:
 
 def _falls_by_pit(spec: WorldSpec, runs: list[dict[str, Any]]) -> dict[str, Any]:
     """A run's falls within 1 m of a pit's rim, split into pits on the path and outer pits."""
-    pits = np.array([(p.x, p.y, p.radius) for p in spec.terrain.pits]).reshape(-1, 3)
+    xy = np.array([(p.x, p.y) for p in spec.terrain.pits], dtype=float).reshape(-1, 2)
+    radii = np.array([p.radius for p in spec.terrain.pits], dtype=float)
     outer = _outer_pits(spec)
     out: dict[str, Any] = {"on_path": 0, "outer": 0, "elsewhere": 0, "pits": set()}
     for e in (e for r in runs for e in r.get("events", []) if e["kind"] == "falling"):
-        gap = np.hypot(pits[:, 0] - e["x"], pits[:, 1] - e["y"]) - pits[:, 2]
-        if len(gap) and gap.min() <= 1.0:
-            out["pits"].add(int(gap.argmin()))
-            out["outer" if outer[int(gap.argmin())] else "on_path"] += 1
-        else:
+        pit = pit_fallen_into(xy, radii, e["x"], e["y"])
+        if pit is None:
             out["elsewhere"] += 1
+        else:
+            out["pits"].add(pit)
+            out["outer" if outer[pit] else "on_path"] += 1
     return out
 
 

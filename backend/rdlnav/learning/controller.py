@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from rdlnav.control import COMMANDS, OutputMode
-from rdlnav.learning.kinds import CONTROLLER_KINDS, ELMAN, NO_ENCODER
+from rdlnav.learning.kinds import CONTROLLER_KINDS, ELMAN, GRID_ONLY, NO_ENCODER
 from rdlnav.learning.nets import MLPLSTM, ElmanRDL, Encoder, MLPLSTMCfg
 from rdlnav.learning.registry import ModelError, ModelRecord, load_record, load_tensors
 from rdlnav.sim import Observation
@@ -78,12 +78,9 @@ class LearnedController:
     def raw_output(self, features: np.ndarray) -> float:
         """The network's real-valued output in degrees for one feature vector."""
         grid = torch.from_numpy(((features[:N_GRID] - self._mean) / self._std)[None])
-        if self.record.kind == "rdl-grid":
-            x = torch.cat([grid, torch.from_numpy(features[None, N_GRID:])], 1)
-        elif self._encoder is None:
-            x = grid
-        else:
-            x = torch.cat([self._encoder(grid), torch.from_numpy(features[None, N_GRID:])], 1)
+        x = grid if self._encoder is None else self._encoder(grid)
+        if self.record.kind not in GRID_ONLY:  # the expert features join the grid's
+            x = torch.cat([x, torch.from_numpy(features[None, N_GRID:])], 1)
         if self._in_norm is not None:
             x = (x - self._in_norm[0]) / self._in_norm[1]
         if isinstance(self._net, ElmanRDL):

@@ -187,15 +187,13 @@ def _load_encoder(rec: ModelRecord) -> Encoder:
 def _inputs(
     ep: EpisodeData, kind: ControllerKind, enc: Encoder | None, mean: np.ndarray, std: np.ndarray
 ) -> np.ndarray:
-    grid = (ep.features[:, :N_GRID] - mean) / std
+    x = ((ep.features[:, :N_GRID] - mean) / std).astype(np.float32)
+    if enc is not None:
+        with torch.no_grad():
+            x = enc(torch.from_numpy(x)).numpy()
     if kind in GRID_ONLY:
-        return grid.astype(np.float32)
-    if kind == "rdl-grid":
-        return np.concatenate([grid, ep.features[:, N_GRID:]], axis=1).astype(np.float32)
-    assert enc is not None
-    with torch.no_grad():
-        h = enc(torch.from_numpy(grid.astype(np.float32))).numpy()
-    return np.concatenate([h, ep.features[:, N_GRID:]], axis=1).astype(np.float32)
+        return x
+    return np.concatenate([x, ep.features[:, N_GRID:]], axis=1).astype(np.float32)
 
 
 def _windows(
