@@ -1,52 +1,60 @@
-"""Learning: datasets from the recorder, the paper's networks, training, the model registry."""
+"""Learning: datasets from the recorder, the paper's networks, training, the model registry.
 
-from rdlnav.learning.controller import LearnedController, load_controller
-from rdlnav.learning.dataset import (
-    DatasetError,
-    EpisodeData,
-    EpisodeSelector,
-    SelectorError,
-    effective_labels,
-    load_episodes,
-    parse_selector,
-    split_episodes,
-)
-from rdlnav.learning.nets import (
-    MLPLSTM,
-    Autoencoder,
-    AutoencoderCfg,
-    ElmanRDL,
-    Encoder,
-    MLPLSTMCfg,
-    RDLCfg,
-)
-from rdlnav.learning.registry import ModelError, ModelRecord, list_models, load_record
-from rdlnav.learning.train import Cancelled, TrainCfg, train, train_autoencoder
+Names load on first use, so that `rdlnav.learning.kinds` and `rdlnav.learning.drivers` can be
+imported (by the CLI's parser, say) without importing torch.
+"""
 
-__all__ = [
-    "MLPLSTM",
-    "Autoencoder",
-    "AutoencoderCfg",
-    "Cancelled",
-    "DatasetError",
-    "ElmanRDL",
-    "Encoder",
-    "EpisodeData",
-    "EpisodeSelector",
-    "LearnedController",
-    "MLPLSTMCfg",
-    "ModelError",
-    "ModelRecord",
-    "RDLCfg",
-    "SelectorError",
-    "TrainCfg",
-    "effective_labels",
-    "list_models",
-    "load_controller",
-    "load_episodes",
-    "load_record",
-    "parse_selector",
-    "split_episodes",
-    "train",
-    "train_autoencoder",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "LearnedController": "controller",
+    "load_controller": "controller",
+    "DatasetError": "dataset",
+    "EpisodeData": "dataset",
+    "EpisodeSelector": "dataset",
+    "SelectorError": "dataset",
+    "effective_labels": "dataset",
+    "load_episodes": "dataset",
+    "parse_selector": "dataset",
+    "split_episodes": "dataset",
+    "DRIVER_NAMES": "drivers",
+    "DriverError": "drivers",
+    "make_controller": "drivers",
+    "parse_driver": "drivers",
+    "CONTROLLER_KINDS": "kinds",
+    "KINDS": "kinds",
+    "ControllerKind": "kinds",
+    "KindSpec": "kinds",
+    "MLPLSTM": "nets",
+    "Autoencoder": "nets",
+    "AutoencoderCfg": "nets",
+    "ElmanRDL": "nets",
+    "Encoder": "nets",
+    "MLPLSTMCfg": "nets",
+    "RDLCfg": "nets",
+    "ModelError": "registry",
+    "ModelRecord": "registry",
+    "list_models": "registry",
+    "load_record": "registry",
+    "Cancelled": "train",
+    "TrainCfg": "train",
+    "train": "train",
+    "train_autoencoder": "train",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
