@@ -2,6 +2,7 @@
 
 from rdlnav.control.base import COMMANDS, CommandSet, Controller, OutputMode
 from rdlnav.control.expert import ExpertCfg, ExpertController
+from rdlnav.control.expert_track import TrackPoint, expert_track
 from rdlnav.control.random_walk import RandomWalkCfg, RandomWalkController
 from rdlnav.control.rollout import RolloutResult, rollout
 
@@ -15,5 +16,7 @@ __all__ = [
     "RandomWalkCfg",
     "RandomWalkController",
     "RolloutResult",
+    "TrackPoint",
+    "expert_track",
     "rollout",
 ]

@@ -120,18 +120,32 @@ class ExpertController:
 
     def clean_command(self, obs: Observation) -> float:
         """The command of the noiseless expert for this observation."""
-        c, p = self.cfg, obs.pose
-        yaw = math.radians(p.yaw_deg)
-        q = np.array([[p.x + c.lookahead_m * math.cos(yaw), p.y + c.lookahead_m * math.sin(yaw)]])
+        p = obs.pose
+        return self.command_at(
+            x=p.x,
+            y=p.y,
+            yaw_deg=p.yaw_deg,
+            route_s=obs.route_s,
+            wall_distance_m=obs.wall_distance_m,
+        )
+
+    def command_at(
+        self, *, x: float, y: float, yaw_deg: float, route_s: float, wall_distance_m: float
+    ) -> float:
+        """The noiseless expert's command for a robot at (x, y) m heading `yaw_deg`, `route_s`
+        m along the route and `wall_distance_m` from the wall."""
+        c = self.cfg
+        yaw = math.radians(yaw_deg)
+        q = np.array([[x + c.lookahead_m * math.cos(yaw), y + c.lookahead_m * math.sin(yaw)]])
         s_q, d_q = self.world.route.project(q)
-        own, cap = self.target_offset(obs.route_s), self.outer_cap(obs.route_s)
+        own, cap = self.target_offset(route_s), self.outer_cap(route_s)
         target = min(max(own, self.target_offset(float(s_q[0]))), cap)
         error = float(d_q[0]) - target
         values = self.cfg.commands.values
         # Round convex corners wide: never turn towards the wall while already too close to it.
-        own_error = obs.wall_distance_m - min(own, cap)
-        route_yaw = math.degrees(self.world.route.heading_at(obs.route_s, window_m=0.5))
-        swung_out = (p.yaw_deg - route_yaw + 180) % 360 - 180 >= c.max_swing_deg
+        own_error = wall_distance_m - min(own, cap)
+        route_yaw = math.degrees(self.world.route.heading_at(route_s, window_m=0.5))
+        swung_out = (yaw_deg - route_yaw + 180) % 360 - 180 >= c.max_swing_deg
         if own_error < -2 * c.guard_m:
             return self.cfg.commands.snap(0.0) if swung_out else max(values)
         if own_error < -c.guard_m and error > c.far_tolerance_m:
