@@ -16,7 +16,7 @@ from rdlnav.learning import (
     MLPLSTMCfg,
     RDLCfg,
 )
-from rdlnav.learning.train import SCALE, _fit_recurrent, _fit_sdl
+from rdlnav.learning.training import SCALE, _fit_recurrent, _fit_sdl
 
 
 def test_autoencoder_widths_and_activations() -> None:
@@ -92,7 +92,7 @@ def test_rdl_learns_what_a_memoryless_model_cannot() -> None:
     train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
     net = ElmanRDL(24, 24)
     _fit_quietly(net, train, epochs=300, lr=0.02)
-    from rdlnav.learning.train import _evaluate
+    from rdlnav.learning.training import _evaluate
 
     rdl = _evaluate(net, test)
     sdl = _evaluate(_fit_sdl(train), test)
@@ -107,7 +107,7 @@ def test_mlp_lstm_classifies_the_commands_as_the_paper_does() -> None:
     net = MLPLSTM(24, MLPLSTMCfg())
     assert net.out.out_features == 3
     _fit_quietly(net, train, epochs=150, lr=0.01)
-    from rdlnav.learning.train import _evaluate, _predict
+    from rdlnav.learning.training import _evaluate, _predict
 
     preds = _predict(net, test[0][0])
     assert set(np.unique(preds)) <= {-20.0, 0.0, 30.0}, "outputs are commands, not averages"
@@ -124,7 +124,7 @@ def test_the_mlp_ablation_has_no_memory() -> None:
     net = MLPLSTM(24, MLPLSTMCfg(memory=False))
     assert not any(isinstance(m, torch.nn.LSTM) for m in net.modules())
     _fit_quietly(net, train, epochs=150, lr=0.01)
-    from rdlnav.learning.train import _evaluate
+    from rdlnav.learning.training import _evaluate
 
     x = torch.from_numpy(test[0][0])[None]
     changed_past = x.clone()

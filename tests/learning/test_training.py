@@ -31,7 +31,7 @@ def test_rdl_without_autoencoder_reads_the_grid_and_drives_as_it_trained(tmp_pat
     assert tuple(tensors["head.w_v.weight"].shape) == (24, 100)
 
     from rdlnav.learning.nets import ElmanRDL
-    from rdlnav.learning.train import _inputs, _predict
+    from rdlnav.learning.training import _inputs, _predict
 
     ep = load_episodes(engine, parse_selector("tag=demo"))[0]
     ctl = load_controller(rec.id, tmp_path / "models")

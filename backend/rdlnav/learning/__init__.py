@@ -39,10 +39,10 @@ _EXPORTS = {
     "ModelRecord": "registry",
     "list_models": "registry",
     "load_record": "registry",
-    "Cancelled": "train",
-    "TrainCfg": "train",
-    "train": "train",
-    "train_autoencoder": "train",
+    "Cancelled": "training",
+    "TrainCfg": "training",
+    "train": "training",
+    "train_autoencoder": "training",
 }
 __all__ = sorted(_EXPORTS)
 

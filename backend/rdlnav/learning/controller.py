@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from rdlnav.control import COMMANDS, OutputMode
-from rdlnav.learning.kinds import CONTROLLER_KINDS, ELMAN, GRID_ONLY, NO_ENCODER
+from rdlnav.learning.kinds import KINDS
 from rdlnav.learning.nets import MLPLSTM, ElmanRDL, Encoder, MLPLSTMCfg
 from rdlnav.learning.registry import ModelError, ModelRecord, load_record, load_tensors
 from rdlnav.sim import Observation
@@ -26,7 +26,7 @@ class LearnedController:
     """Drives with any learned controller (CONTROLLER_KINDS); keeps the recurrent state."""
 
     def __init__(self, record: ModelRecord, *, mode: OutputMode | None = None) -> None:
-        if record.kind not in CONTROLLER_KINDS:
+        if record.kind not in KINDS:
             raise ModelError(f"model {record.id} is a {record.kind}, not a controller")
         record.check_layout()
         self.record = record
@@ -46,14 +46,15 @@ class LearnedController:
             else None
         )
         self._encoder: Encoder | None = None
-        if record.kind not in NO_ENCODER:
+        spec = KINDS[record.kind]
+        if spec.uses_encoder:
             self._encoder = Encoder(tuple(record.config["autoencoder"]["widths"]))
             self._encoder.load_state_dict(_part(tensors, "encoder."))
             self._encoder.eval()
         n_in = int(record.config["n_inputs"])
-        if record.kind == "sdl":
+        if spec.net == "linear":
             self._net: torch.nn.Module = torch.nn.Linear(n_in, 1)
-        elif record.kind in ELMAN:
+        elif spec.net == "elman":
             self._net = ElmanRDL(n_in, int(record.config["rdl"]["hidden"]))
         else:
             cfg = record.config["mlp_lstm"]
@@ -79,7 +80,7 @@ class LearnedController:
         """The network's real-valued output in degrees for one feature vector."""
         grid = torch.from_numpy(((features[:N_GRID] - self._mean) / self._std)[None])
         x = grid if self._encoder is None else self._encoder(grid)
-        if self.record.kind not in GRID_ONLY:  # the expert features join the grid's
+        if KINDS[self.record.kind].uses_expert_features:  # the expert features join the grid's
             x = torch.cat([x, torch.from_numpy(features[None, N_GRID:])], 1)
         if self._in_norm is not None:
             x = (x - self._in_norm[0]) / self._in_norm[1]

@@ -28,7 +28,7 @@ from rdlnav.learning.dataset import (
     parse_selector,
     split_episodes,
 )
-from rdlnav.learning.kinds import ELMAN, GRID_ONLY, NO_ENCODER, ControllerKind
+from rdlnav.learning.kinds import ControllerKind, kind_spec
 from rdlnav.learning.nets import (
     MLPLSTM,
     Autoencoder,
@@ -48,7 +48,7 @@ from rdlnav.learning.registry import (
     save_model,
 )
 
-__all__ = ["GRID_ONLY", "NO_ENCODER", "Cancelled", "TrainCfg", "train", "train_autoencoder"]
+__all__ = ["Cancelled", "TrainCfg", "train", "train_autoencoder"]
 
 Progress = Callable[[dict[str, Any]], None]
 N_GRID = 96
@@ -191,7 +191,7 @@ def _inputs(
     if enc is not None:
         with torch.no_grad():
             x = enc(torch.from_numpy(x)).numpy()
-    if kind in GRID_ONLY:
+    if not kind_spec(kind).uses_expert_features:
         return x
     return np.concatenate([x, ep.features[:, N_GRID:]], axis=1).astype(np.float32)
 
@@ -372,7 +372,7 @@ def train(
     )
 
     enc, ae = None, None
-    if cfg.controller in NO_ENCODER:
+    if not kind_spec(cfg.controller).uses_encoder:
         mean, std = _grid_norm(np.concatenate([e.features[:, :N_GRID] for e in train_eps]))
     else:
         ae = _find_autoencoder(cfg, models_dir)
@@ -405,7 +405,7 @@ def train(
 
     train_seqs, val_seqs = seqs(train_eps), seqs(val_eps)
     in_norm: dict[str, list[float]] = {}
-    if cfg.controller in ELMAN and cfg.rdl.standardize_inputs:
+    if kind_spec(cfg.controller).net == "elman" and cfg.rdl.standardize_inputs:
         x = np.concatenate([x for x, _ in train_seqs])
         in_mean, in_std = x.mean(axis=0), np.maximum(x.std(axis=0), 1e-3)
         in_norm = {"input_mean": in_mean.tolist(), "input_std": in_std.tolist()}
@@ -417,10 +417,10 @@ def train(
 
         train_seqs, val_seqs = standardize(train_seqs), standardize(val_seqs)
     net: Any
-    if cfg.controller == "sdl":
+    if kind_spec(cfg.controller).net == "linear":
         net = _fit_sdl(train_seqs)
         config: dict[str, Any] = {}
-    elif cfg.controller in ELMAN:
+    elif kind_spec(cfg.controller).net == "elman":
         net = ElmanRDL(train_seqs[0][0].shape[1], cfg.rdl.hidden)
         r = cfg.rdl
         _fit_recurrent(
@@ -437,7 +437,7 @@ def train(
         )
         config = {"rdl": asdict(r)}
     else:
-        m = replace(cfg.mlp_lstm, memory=cfg.controller == "mlp-lstm")
+        m = replace(cfg.mlp_lstm, memory=kind_spec(cfg.controller).memory)
         net = MLPLSTM(N_GRID, m)
         _fit_recurrent(
             net,
