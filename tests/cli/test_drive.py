@@ -1,4 +1,4 @@
-"""The `rdlnav` command end to end on a tiny world."""
+"""`rdlnav run` and `rdlnav collect` end to end on a tiny world."""
 
 from __future__ import annotations
 
@@ -75,3 +75,28 @@ def test_collect_clean_labels_keep_what_was_applied(
     assert differ, "the noise changed some applied commands"
     assert all(cmd != applied for cmd, applied in differ)
     assert {cmd for cmd, _ in rows} <= {-20.0, 0.0, 30.0}
+
+
+def test_run_prints_the_failure_table(
+    tiny_world_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    assert main(["run", "--world", str(tiny_world_path), "--steps", "5"]) == 0
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert out[0].startswith("5 steps, ") and out[0].endswith("x real time)")
+    assert out[1].split() == ["failure", "count", "per", "100", "steps"]
+    assert [line.split()[0] for line in out[2:]] == list(FAILURE_KEYS)
+    assert "run: 5/5 steps (100%)" in captured.err
+
+
+def test_collect_says_where_it_recorded(
+    tiny_world_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    db = tmp_path / "c.db"
+    argv = ["collect", "--world", str(tiny_world_path), "--steps", "6", "--db", str(db)]
+    assert main([*argv, "--episode-steps", "3", "--tag", "a", "--tag", "b"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"recorded 6 frames in 2 episode(s) into {db}"
+    assert [line.split()[0] for line in out[2:]] == list(FAILURE_KEYS)
+    rows = db_rows(db, "select driver, tags from episode")
+    assert [(d, json.loads(t)) for d, t in rows] == [("expert", ["a", "b"])] * 2

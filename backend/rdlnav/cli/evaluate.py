@@ -1,0 +1,122 @@
+"""`rdlnav eval` and `rdlnav reproduce`: Table I counts for one controller, or the paper's
+experiment end to end."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from rdlnav.cli.args import add_json, add_mode, add_world, fail, positive_int
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `eval` and `reproduce` commands."""
+    ev = sub.add_parser("eval", help="evaluate a controller: N runs, Table I counts, figure")
+    ev.add_argument("--model", required=True, help="expert, a model id, or a model folder")
+    add_world(ev, default="test")
+    ev.add_argument("--runs", type=positive_int, default=5)
+    ev.add_argument("--steps", type=positive_int, default=1800)
+    ev.add_argument("--seed", type=int, default=0, help="run i starts at start pose seed+i")
+    add_mode(ev)
+    ev.add_argument(
+        "--workers", type=positive_int, default=None, help="parallel runs (default: one per core)"
+    )
+    ev.add_argument("--out", default=None, help="folder for results.json and trajectories.png")
+    ev.add_argument("--group", default=None, help="a label to compare evaluations by")
+    add_json(ev)
+    ev.set_defaults(func=_eval)
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's experiment end to end: data, 5 seeds x 3 controllers, Table I",
+    )
+    rp.add_argument("--quick", action="store_true", help="a small version (minutes, for CI)")
+    rp.add_argument("--out", default=None, help="a new folder (default reproduce/<time>)")
+    rp.add_argument("--workers", type=positive_int, default=None, help="default: one per core")
+    add_json(rp)
+    rp.set_defaults(func=_reproduce)
+
+
+def _print_run(run: dict[str, Any]) -> None:
+    f = run["failures"]
+    print(
+        f"eval: run {run['run']} (start {run['start']}): {run['steps']} steps, "
+        f"{run['distance_m']:.0f} m, {run['pits_met']} pits met, falls {f['falling']}, "
+        f"lost {f['lost_trajectory']}, "
+        f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from rdlnav.evaluation import evaluate, public
+    from rdlnav.evaluation.table import markdown_table, table_one
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+    doc = evaluate(
+        args.model,
+        args.world,
+        models_dir=settings.models_dir,
+        worlds_dir=settings.worlds_dir,
+        runs=args.runs,
+        steps=args.steps,
+        seed=args.seed,
+        mode=args.mode,
+        workers=args.workers,
+        out_dir=Path(args.out) if args.out else None,
+        group=args.group,
+        on_run=_print_run,
+    )
+    print(
+        f"{doc['controller']} {doc['model']} on {doc['world']}: "
+        f"{args.runs} runs x {args.steps} steps"
+    )
+    print(markdown_table(table_one({doc["controller"]: doc["runs"]})))
+    print(f"results: {doc['path']}/results.json, figure: {doc['path']}/trajectories.png")
+    if args.json:
+        print(json.dumps(public(doc)))
+    return 0
+
+
+def _reproduce_out(args: argparse.Namespace) -> Path:
+    """--out, else reproduce/<time>[-quick]."""
+    from datetime import datetime
+
+    if args.out:
+        return Path(args.out)
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    return Path("reproduce") / (stamp + ("-quick" if args.quick else ""))
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from rdlnav.evaluation.reproduce import FULL, QUICK, reproduce
+    from rdlnav.evaluation.table import markdown_table
+    from rdlnav.settings import get_settings
+
+    settings = get_settings()
+    out = _reproduce_out(args)
+    cfg = QUICK if args.quick else FULL
+    if args.workers:
+        cfg = replace(cfg, workers=args.workers)
+    try:
+        doc = reproduce(
+            cfg, out, worlds_dir=settings.worlds_dir, evaluations_dir=settings.evaluations_dir
+        )
+    except FileExistsError as e:
+        return fail(e)
+    print(markdown_table(doc["table"]))
+    claim = doc["claim"]
+    for c in claim["checks"]:
+        print(f"{'yes' if c['holds'] else 'NO '}  {c['check']}: {c['detail']}")
+    print(f"report: {out / 'REPORT.md'}  results: {out / 'results.json'}")
+    if args.json:
+        print(json.dumps({"out": str(out), "claim": claim, "timings_s": doc["timings_s"]}))
+    return 0

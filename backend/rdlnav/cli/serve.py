@@ -1,0 +1,59 @@
+"""`rdlnav serve`: the web app with its 3D view, teleop and recording."""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+
+from rdlnav.cli.args import add_db, add_world, database, fail
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `serve` command."""
+    serve = sub.add_parser("serve", help="start the web app: 3D view, teleop, recording")
+    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--port", type=int, default=8000)
+    add_world(serve)
+    add_db(serve)
+    serve.add_argument(
+        "--viser-port",
+        type=int,
+        default=0,
+        help="loopback port of the internal 3D-view server (default: any free)",
+    )
+    serve.set_defaults(func=_serve)
+
+
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from rdlnav.api import AppCfg, create_app
+    from rdlnav.settings import get_settings
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    settings = get_settings()
+    if not _is_loopback(args.host) and not settings.token:
+        return fail(
+            f"serving on {args.host} needs an access token: set RDLNAV_TOKEN "
+            "(every request must then carry it), or serve on 127.0.0.1"
+        )
+    load_world_spec(resolve_world_path(args.world, settings.worlds_dir))  # fail fast, exit 2
+    db = database(args)
+    app = create_app(
+        AppCfg(world=args.world, db=db, viser_port=args.viser_port, token=settings.token or None)
+    )
+    shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+    print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_max_size=1 << 20)
+    return 0
