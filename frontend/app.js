@@ -1,8 +1,10 @@
 // The teleop page: live state and camera images over /ws, keys captured here and sent back.
 // viser draws the 3D view in the iframe (same origin, proxied by the app), so keys typed while
 // the 3D view has focus are captured as well.
+import { $, option, row, say, typing } from "/static/lib/dom.js";
+import { getJSON, postJSON } from "/static/lib/http.js";
+import { mountNav } from "/static/lib/nav.js";
 
-const $ = (id) => document.getElementById(id);
 const STEER = { ArrowLeft: "left", a: "left", A: "left", ArrowRight: "right", d: "right", D: "right" };
 const ACTIONS = { ArrowUp: "start", w: "start", W: "start", " ": "pause", r: "reset", R: "reset",
   n: "next_start", N: "next_start", Enter: "record", Backspace: "discard" };
@@ -17,7 +19,6 @@ function send(msg) {
   if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg));
 }
 
-function say(text) { $("message").textContent = text; }
 let lastError = null;
 
 function connect() {
@@ -41,11 +42,6 @@ function connect() {
 }
 
 // -- keys --------------------------------------------------------------------------------------
-
-function typing(target) {
-  const tag = target && target.tagName;
-  return tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || (target && target.isContentEditable);
-}
 
 function recordingFields() {
   return {
@@ -190,38 +186,26 @@ function onOk(msg) {
 // -- REST pieces -------------------------------------------------------------------------------
 
 async function loadEpisodes() {
-  const res = await fetch("/api/episodes?limit=50");
-  if (!res.ok) return;
-  const rows = await res.json();
+  let rows;
+  try { rows = await getJSON("/api/episodes?limit=50"); } catch { return; }
   $("episodes").innerHTML = "";
-  for (const e of rows) {
-    const tr = document.createElement("tr");
-    for (const v of [e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]) {
-      const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
-    }
-    $("episodes").appendChild(tr);
-  }
+  for (const e of rows) $("episodes").appendChild(row([e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]));
 }
 
 async function loadModels() {
-  const res = await fetch("/api/models");
-  if (!res.ok) return;
-  for (const m of await res.json()) {
-    if (m.kind === "autoencoder") continue;
-    const o = document.createElement("option"); o.value = m.id; o.textContent = `${m.kind} ${m.id}`; $("model-select").appendChild(o);
+  let models;
+  try { models = await getJSON("/api/models"); } catch { return; }
+  for (const m of models) {
+    if (m.kind !== "autoencoder") $("model-select").appendChild(option(m.id, `${m.kind} ${m.id}`));
   }
 }
 
 async function loadWorlds() {
-  const res = await fetch("/api/worlds");
-  const names = await res.json();
-  for (const n of names) { const o = document.createElement("option"); o.value = o.textContent = n; $("world").appendChild(o); }
+  for (const n of await getJSON("/api/worlds")) $("world").appendChild(option(n));
 }
 
 async function post(path, body) {
-  const res = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
-  if (!res.ok) { say((await res.json()).detail || res.statusText); return false; }
-  return true;
+  try { await postJSON(path, body); return true; } catch (err) { say(err.message); return false; }
 }
 
 $("world").addEventListener("change", async (e) => {
@@ -248,6 +232,7 @@ $("viser").addEventListener("load", () => {
 });
 setInterval(() => send({ type: "ping", t: performance.now() }), 250);
 
+mountNav();
 connect();
 loadWorlds();
 loadModels();

@@ -1,8 +1,9 @@
 // The labeler: episode table, timeline with tracks, scrubber, images, map, keyboard labeling.
 
-import { getJSON, postJSON } from "/static/http.js";
+import { $, el, row, say, typing } from "/static/lib/dom.js";
+import { getJSON, postJSON } from "/static/lib/http.js";
+import { mountNav } from "/static/lib/nav.js";
 
-const $ = (id) => document.getElementById(id);
 const COLORS = { "-20": "#4fc3f7", "0": "#9e9e9e", "30": "#ff8a65" };
 let sort = "-id";
 let episode = null;   // the episode row
@@ -14,8 +15,6 @@ let anchor = null;
 let playing = null;
 let geometry = null;
 
-function say(t) { $("message").textContent = t; }
-
 // -- episode table -------------------------------------------------------------------------------
 
 async function loadTable() {
@@ -26,15 +25,13 @@ async function loadTable() {
   const body = $("episodes");
   body.innerHTML = "";
   for (const r of rows) {
-    const tr = document.createElement("tr");
+    const tr = row([r.id, r.world, r.operator || "", new Date(r.started_at).toLocaleString(), r.duration_s ? `${Math.round(r.duration_s)} s` : "–",
+      r.frames, r.status, (r.tags || []).join(", "), r.split || "", r.failures.falling, r.failures.too_near_wall, r.failures.too_far_wall,
+      `${r.commands["-20"]} / ${r.commands["0"]} / ${r.commands["30"]}`]);
     tr.dataset.id = r.id;
     if (episode && episode.id === r.id) tr.className = "current";
-    const cb = document.createElement("input"); cb.type = "checkbox"; cb.className = "pick"; cb.value = r.id;
-    const td0 = document.createElement("td"); td0.appendChild(cb); tr.appendChild(td0);
-    const cells = [r.id, r.world, r.operator || "", new Date(r.started_at).toLocaleString(), r.duration_s ? `${Math.round(r.duration_s)} s` : "–",
-      r.frames, r.status, (r.tags || []).join(", "), r.split || "", r.failures.falling, r.failures.too_near_wall, r.failures.too_far_wall,
-      `${r.commands["-20"]} / ${r.commands["0"]} / ${r.commands["30"]}`];
-    for (const v of cells) { const td = document.createElement("td"); td.textContent = v; tr.appendChild(td); }
+    const cb = el("input"); cb.type = "checkbox"; cb.className = "pick"; cb.value = r.id;
+    const td0 = el("td"); td0.appendChild(cb); tr.prepend(td0);
     tr.addEventListener("click", (e) => { if (e.target.className !== "pick") openEpisode(r); });
     body.appendChild(tr);
   }
@@ -79,12 +76,8 @@ async function reloadTracks() {
   const edits = await getJSON(`/api/episodes/${episode.id}/edits`);
   const body = $("edits"); body.innerHTML = "";
   for (const e of edits.slice().reverse()) {
-    const tr = document.createElement("tr");
     const state = e.dropped ? "dropped" : (e.undone ? "undone" : "");
-    for (const v of [e.id, e.kind, `${e.start}–${e.end}`, JSON.stringify(e.value), e.author || "", new Date(e.created_at).toLocaleTimeString(), state]) {
-      const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
-    }
-    body.appendChild(tr);
+    body.appendChild(row([e.id, e.kind, `${e.start}–${e.end}`, JSON.stringify(e.value), e.author || "", new Date(e.created_at).toLocaleTimeString(), state]));
   }
   drawTimeline();
 }
@@ -226,8 +219,6 @@ async function acceptExpert() {
   say("expert labels accepted for the selection");
 }
 
-function typing(t) { return t && (t.tagName === "INPUT" || t.tagName === "TEXTAREA" || t.tagName === "SELECT"); }
-
 function onKey(e) {
   if (!tracks || typing(e.target)) return;
   const k = e.key;
@@ -298,6 +289,7 @@ $("export-hdf5").addEventListener("click", () => exportAs("hdf5"));
 for (const id of ["f-world", "f-tag", "f-split", "f-status", "f-deleted"]) $(id).addEventListener("change", loadTable);
 for (const th of document.querySelectorAll("th[data-sort]")) th.addEventListener("click", () => { sort = sort === th.dataset.sort ? `-${th.dataset.sort}` : th.dataset.sort; loadTable(); });
 
+mountNav();
 loadTable().then(async () => {
   const want = new URLSearchParams(location.search).get("episode");
   if (want) {

@@ -33,7 +33,7 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str)
             page.fill("#token", TOKEN)
             page.click("#login")
             page.wait_for_url(base + "/train")
-            # The training page's script ran (its helpers load from /static/http.js).
+            # The training page's script ran (its helpers load from /static/lib/).
             page.wait_for_function("document.querySelector('#defaults').textContent.length > 10")
             page.goto(base + "/")
             page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
