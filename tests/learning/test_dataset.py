@@ -9,18 +9,42 @@ import pytest
 
 from rdlnav.data import make_engine
 from rdlnav.learning import load_episodes, parse_selector, split_episodes
-from rdlnav.learning.dataset import EpisodeData, SelectorError
+from rdlnav.learning.dataset import EpisodeData, SelectorError, select_episode_ids
 from tests.conftest import record_demos, write_world
 
 
 def test_selector_parsing() -> None:
     sel = parse_selector("world=train,tag=demo,tag=night,split=val,status=complete,ids=2-4|9")
     assert sel.world == "train" and sel.tags == ("demo", "night") and sel.split == "val"
-    assert sel.status == ("complete",) and sel.ids == (2, 3, 4, 9)
+    assert sel.status == ("complete",) and sel.ids == ((2, 4), (9, 9))
+    assert sel.as_text().endswith(",ids=2|3|4|9")
     assert parse_selector(None).status == ("complete", "interrupted")
     for bad, words in [("colour=blue", "colour=blue"), ("ids=a-b", "ids"), ("world", "key=value")]:
         with pytest.raises(SelectorError, match=words):
             parse_selector(bad)
+
+
+def test_id_ranges_stay_ranges() -> None:
+    assert parse_selector("ids=5-100000").ids == ((5, 100_000),)
+    widest = parse_selector("ids=1-2147483647|7")
+    assert widest.ids == ((1, 2**31 - 1), (7, 7))
+    assert widest.as_text() == "status=complete|interrupted,ids=1-2147483647|7"
+    assert parse_selector(widest.as_text()) == widest
+
+
+@pytest.mark.parametrize(
+    ("ids", "words"),
+    [
+        ("1-99999999999999999999", "99999999999999999999 is beyond the largest episode id"),
+        ("2147483648", "2147483648 is beyond the largest episode id, 2147483647"),
+        ("9" * 5000, "is beyond the largest episode id"),
+        ("7-3", "the range 7-3 ends before it starts"),
+        ("|".join(["1"] * 257), "257 ids and ranges; a selector takes at most 256"),
+    ],
+)
+def test_absurd_ids_are_refused(ids: str, words: str) -> None:
+    with pytest.raises(SelectorError, match=words):
+        parse_selector(f"ids={ids}")
 
 
 def test_load_selected_episodes_with_their_features(tmp_path: Path, db_url: str) -> None:
@@ -33,6 +57,9 @@ def test_load_selected_episodes_with_their_features(tmp_path: Path, db_url: str)
     assert set(np.unique(demos[0].commands)) <= {-20.0, 0.0, 30.0}
     assert [e.episode_id for e in load_episodes(engine, parse_selector("ids=3"))] == [3]
     assert load_episodes(engine, parse_selector("world=elsewhere")) == []
+    assert select_episode_ids(engine, parse_selector("ids=2-2147483647")) == [2, 3]
+    assert select_episode_ids(engine, parse_selector("ids=3|1,tag=demo")) == [1]
+    assert select_episode_ids(engine, parse_selector("ids=4-9|0")) == []
 
 
 def test_split_is_by_whole_episodes() -> None:

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from sqlalchemy import Engine
-from sqlmodel import Session, select
+from sqlalchemy import Engine, or_
+from sqlmodel import Session, col, select
 
 from rdlnav.data import Episode, Frame
 from rdlnav.data.labels import effective
@@ -16,6 +17,8 @@ __all__ = [
     "DatasetError",
     "EpisodeData",
     "EpisodeSelector",
+    "MAX_EPISODE_ID",
+    "MAX_ID_RANGES",
     "SelectorError",
     "effective_labels",
     "load_episodes",
@@ -25,6 +28,13 @@ __all__ = [
 ]
 
 _KEYS = ("world", "tag", "split", "status", "driver", "ids")
+# Episode ids are 32-bit INTEGER columns in PostgreSQL: nothing larger can name an episode.
+MAX_EPISODE_ID = 2**31 - 1
+MAX_ID_RANGES = 256
+# as_text lists the ids one by one up to this many, and writes larger selections as ranges.
+_LISTED_IDS = 1000
+
+IdRange = tuple[int, int]
 
 
 class DatasetError(ValueError):
@@ -37,16 +47,20 @@ class SelectorError(DatasetError):
 
 @dataclass(frozen=True, kw_only=True)
 class EpisodeSelector:
-    """Which episodes to train on. Every given filter must hold; tags must all be present."""
+    """Which episodes to train on. Every given filter must hold; tags must all be present.
+
+    `ids` holds inclusive (first, last) ranges of episode ids, in the order given.
+    """
 
     world: str | None = None
     tags: tuple[str, ...] = ()
     split: str | None = None
     status: tuple[str, ...] = ("complete", "interrupted")
     driver: str | None = None
-    ids: tuple[int, ...] = ()
+    ids: tuple[IdRange, ...] = ()
 
     def as_text(self) -> str:
+        """The selector in the syntax parse_selector reads."""
         parts = [f"world={self.world}"] if self.world else []
         parts += [f"tag={t}" for t in self.tags]
         if self.split:
@@ -55,18 +69,37 @@ class EpisodeSelector:
         if self.driver:
             parts.append(f"driver={self.driver}")
         if self.ids:
-            parts.append("ids=" + "|".join(str(i) for i in self.ids))
+            parts.append("ids=" + _ids_text(self.ids))
         return ",".join(parts)
 
 
-def _ids(text: str) -> tuple[int, ...]:
-    out: list[int] = []
-    for part in text.split("|"):
+def _ids_text(ranges: tuple[IdRange, ...]) -> str:
+    if sum(hi - lo + 1 for lo, hi in ranges) <= _LISTED_IDS:
+        return "|".join(str(i) for lo, hi in ranges for i in range(lo, hi + 1))
+    return "|".join(str(lo) if lo == hi else f"{lo}-{hi}" for lo, hi in ranges)
+
+
+def _id(digits: str) -> int:
+    if len(digits.lstrip("0")) > len(str(MAX_EPISODE_ID)) or int(digits) > MAX_EPISODE_ID:
+        raise SelectorError(f"ids: {digits} is beyond the largest episode id, {MAX_EPISODE_ID}")
+    return int(digits)
+
+
+def _ids(text: str) -> tuple[IdRange, ...]:
+    parts = text.split("|")
+    if len(parts) > MAX_ID_RANGES:
+        raise SelectorError(
+            f"ids: {len(parts)} ids and ranges; a selector takes at most {MAX_ID_RANGES}"
+        )
+    out: list[IdRange] = []
+    for part in parts:
         m = re.fullmatch(r"(\d+)(?:-(\d+))?", part.strip())
         if not m:
             raise SelectorError(f"ids: {part!r} is not an id or a range like 3-7")
-        lo, hi = int(m[1]), int(m[2] or m[1])
-        out.extend(range(lo, hi + 1))
+        lo, hi = _id(m[1]), _id(m[2] or m[1])
+        if lo > hi:
+            raise SelectorError(f"ids: the range {part.strip()} ends before it starts")
+        out.append((lo, hi))
     return tuple(out)
 
 
@@ -130,31 +163,34 @@ def _matches(ep: Episode, sel: EpisodeSelector) -> bool:
         return False
     if sel.driver and ep.driver != sel.driver:
         return False
-    if sel.ids and ep.id not in sel.ids:
-        return False
     return all(t in (ep.tags or []) for t in sel.tags)
+
+
+def _candidates(session: Session, selector: EpisodeSelector) -> Sequence[Episode]:
+    """The episodes (not deleted) within the selector's ids, in order; the database does the
+    id ranges, so a wide range costs nothing more than the episodes that exist in it."""
+    query = select(Episode).where(col(Episode.deleted_at).is_(None))
+    if selector.ids:
+        ids = col(Episode.id)
+        clauses = [ids.between(lo, hi) for lo, hi in selector.ids if lo < hi]
+        singles = [lo for lo, hi in selector.ids if lo == hi]
+        if singles:
+            clauses.append(ids.in_(singles))
+        query = query.where(or_(*clauses))
+    return session.exec(query.order_by(col(Episode.id))).all()
 
 
 def select_episode_ids(engine: Engine, selector: EpisodeSelector) -> list[int]:
     """Ids of the episodes (not deleted) that the selector picks, in order."""
     with Session(engine) as session:
-        eps = session.exec(
-            select(Episode)
-            .where(Episode.deleted_at.is_(None))  # type: ignore[union-attr]
-            .order_by(Episode.id)
-        ).all()
-        return [ep.id for ep in eps if _matches(ep, selector)]
+        return [ep.id for ep in _candidates(session, selector) if _matches(ep, selector)]
 
 
 def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData]:
     """The selected episodes' features and effective labels (excluded frames dropped)."""
     out = []
     with Session(engine) as session:
-        episodes = session.exec(
-            select(Episode)
-            .where(Episode.deleted_at.is_(None))  # type: ignore[union-attr]
-            .order_by(Episode.id)
-        ).all()
+        episodes = _candidates(session, selector)
         for ep in episodes:
             if not _matches(ep, selector):
                 continue
