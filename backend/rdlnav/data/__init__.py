@@ -8,7 +8,7 @@ from rdlnav.data.db import (
     refused_write,
     sqlite_url,
 )
-from rdlnav.data.recorder import Recorder, RecorderCfg, RecorderError, encode_frame
+from rdlnav.data.recorder import Recorder, RecorderCfg, RecorderError, delete_episode, encode_frame
 from rdlnav.data.tables import (
     JOB_ACTIVE,
     Episode,
@@ -39,6 +39,7 @@ __all__ = [
     "RecorderCfg",
     "RecorderError",
     "StorageError",
+    "delete_episode",
     "driver_words",
     "encode_frame",
     "make_engine",

@@ -19,13 +19,13 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from sqlalchemy import Engine, insert, update
+from sqlalchemy import Engine, delete, insert, update
 from sqlmodel import Session
 
 from rdlnav.data.tables import Episode, Frame
 from rdlnav.sim import Observation
 
-__all__ = ["Recorder", "RecorderCfg", "RecorderError", "encode_frame"]
+__all__ = ["Recorder", "RecorderCfg", "RecorderError", "delete_episode", "encode_frame"]
 
 _STOP = object()
 
@@ -220,3 +220,11 @@ class Recorder:
                 .where(Episode.id == episode_id)
                 .values(frames=Episode.frames + len(rows))
             )
+
+
+def delete_episode(*, engine: Engine, episode_id: int) -> None:
+    """Delete an episode and its frames for good (a recording thrown away, not soft-deleted)."""
+    with Session(engine) as session:
+        session.exec(delete(Frame).where(Frame.episode_id == episode_id))
+        session.exec(delete(Episode).where(Episode.id == episode_id))
+        session.commit()
