@@ -10,7 +10,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from rdlnav.api import AppCfg, create_app
-from tests.conftest import write_world
+from tests.conftest import record_demos, write_world
 
 
 @pytest.fixture
@@ -21,6 +21,16 @@ def client(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
     with TestClient(app) as c:
         c.app_state = app.state  # type: ignore[attr-defined]
         yield c
+
+
+@pytest.fixture
+def lab(tmp_path: Path, db_url: str) -> Iterator[tuple[TestClient, str]]:
+    """The app with record_demos' three episodes (ids 1 to 3), and its database URL."""
+    world = write_world(tmp_path)
+    record_demos(db_url, world)
+    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
+    with TestClient(app) as c:
+        yield c, db_url
 
 
 def wait_for(check: Callable[[], bool], timeout: float = 10.0) -> None:

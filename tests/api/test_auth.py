@@ -114,3 +114,10 @@ def test_request_bodies_are_size_limited(gated: TestClient) -> None:
     r = gated.post("/api/jobs", content=chunks(), headers=BEARER)
     assert r.status_code == 413
     assert gated.get("/api/health", headers=BEARER).json()["simulation"] is True
+
+
+def test_the_login_page_escapes_where_it_sends_the_browser(gated: TestClient) -> None:
+    form = gated.get('/login?next=/eval"><script>alert(1)</script>')
+    assert form.status_code == 200 and "<script>" not in form.text
+    assert 'value="/eval&quot;&gt;&lt;script&gt;' in form.text
+    assert gated.get("/login?next=//evil.example").text.count('value="/"') == 1

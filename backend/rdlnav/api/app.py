@@ -16,9 +16,21 @@ from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import DBAPIError, OperationalError
 
 from rdlnav._net import free_port
-from rdlnav.api import evaluations, jobs, labeler, routes, viser_proxy
+from rdlnav.api import viser_proxy
 from rdlnav.api.auth import TokenGate
 from rdlnav.api.limits import BodyLimit
+from rdlnav.api.routes import (
+    drive,
+    episodes,
+    evaluations,
+    frames,
+    health,
+    jobs,
+    kinds,
+    labels,
+    models,
+    worlds,
+)
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import (
     StorageError,
@@ -102,10 +114,9 @@ def create_app(cfg: AppCfg) -> FastAPI:
     app.add_middleware(BodyLimit)
     if cfg.token:  # added last, so it runs first: nothing unauthenticated is even read
         app.add_middleware(TokenGate, token=cfg.token)
-    app.include_router(routes.router)
-    app.include_router(jobs.router)
+    for resource in (health, drive, worlds, episodes, frames, labels, jobs, models, kinds):
+        app.include_router(resource.router)
     app.include_router(evaluations.router)
-    app.include_router(labeler.router)
     app.include_router(viser_proxy.router)
 
     @app.exception_handler(DBAPIError)

@@ -13,11 +13,15 @@ import hashlib
 import hmac
 import html
 import json
+from functools import lru_cache
 from http.cookies import SimpleCookie
+from string import Template
 from typing import Any
 from urllib.parse import parse_qs, quote
 
-__all__ = ["COOKIE", "TokenGate", "session_value"]
+from rdlnav.settings import PROJECT_ROOT
+
+__all__ = ["COOKIE", "TokenGate", "login_page", "session_value"]
 
 COOKIE = "rdlnav_session"
 _MAX_FORM = 4096  # the login form is one short field
@@ -38,16 +42,18 @@ def _safe_next(target: str) -> str:
     return target if target.startswith("/") and not target.startswith("//") else "/"
 
 
-_LOGIN_PAGE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>rdlnav · log in</title>
-<style>body{{font-family:sans-serif;background:#111;color:#ddd;display:grid;place-items:center;
-height:100vh;margin:0}}form{{background:#1b1d21;padding:20px 24px;border-radius:6px;display:grid;
-gap:10px;min-width:300px}}input,button{{font-size:15px;padding:6px}}.err{{color:#ff8a80}}</style>
-</head><body><form method="post" action="/login">
-<h2>rdlnav</h2><label>Access token <input type="password" name="token" id="token"
-autofocus required></label><input type="hidden" name="next" value="{next}">
-<button type="submit" id="login">Log in</button><p class="err" id="error">{error}</p>
-</form></body></html>"""
+_LOGIN_PAGE = PROJECT_ROOT / "frontend" / "login.html"  # a string.Template: $next, $error
+
+
+@lru_cache(maxsize=1)
+def _login_template() -> Template:
+    return Template(_LOGIN_PAGE.read_text(encoding="utf-8"))
+
+
+def login_page(*, next_path: str, error: str = "") -> bytes:
+    """The login form, sending the browser on to `next_path` once the token is right."""
+    page = _login_template().substitute(next=html.escape(next_path), error=html.escape(error))
+    return page.encode()
 
 
 class TokenGate:
@@ -134,12 +140,8 @@ class TokenGate:
             return
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         if scope["method"] != "POST":
-            page = _LOGIN_PAGE.format(
-                next=html.escape(_safe_next(query.get("next", ["/"])[0])), error=""
-            )
-            await _respond(
-                send, 200, page.encode(), [(b"content-type", b"text/html; charset=utf-8")]
-            )
+            page = login_page(next_path=_safe_next(query.get("next", ["/"])[0]))
+            await _respond(send, 200, page, [(b"content-type", b"text/html; charset=utf-8")])
             return
         body = b""
         while True:
@@ -159,8 +161,8 @@ class TokenGate:
                 send, 303, b"", [(b"location", target.encode()), (b"set-cookie", cookie)]
             )
             return
-        page = _LOGIN_PAGE.format(next=html.escape(target), error="wrong token")
-        await _respond(send, 401, page.encode(), [(b"content-type", b"text/html; charset=utf-8")])
+        page = login_page(next_path=target, error="wrong token")
+        await _respond(send, 401, page, [(b"content-type", b"text/html; charset=utf-8")])
 
 
 async def _respond(send: Any, status: int, body: bytes, headers: list[tuple[bytes, bytes]]) -> None:

@@ -1,17 +1,33 @@
-"""Dependencies of the routes, as Annotated aliases."""
+"""Dependencies of the routes, as Annotated aliases, and the lookups every router shares."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path as FilePath
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Path, Query, Request
 from pydantic import Field
+from sqlalchemy import Engine
 from sqlmodel import Session
 
+from rdlnav.data import Episode
+from rdlnav.jobs import LocalExecutor
 from rdlnav.live import LiveSession
 
-__all__ = ["MAX_ROW_ID", "DbDep", "FrameIndex", "LiveDep", "RowId", "RowIdItem", "RowIdQuery"]
+__all__ = [
+    "MAX_ROW_ID",
+    "DbDep",
+    "EngineDep",
+    "ExecutorDep",
+    "FrameIndex",
+    "LiveDep",
+    "ModelsDirDep",
+    "RowId",
+    "RowIdItem",
+    "RowIdQuery",
+    "get_episode",
+]
 
 # Ids and frame indexes are INTEGER columns, 32-bit on PostgreSQL (64 on SQLite): a larger
 # number in a path or body would overflow the driver (a 500), so the API refuses it as invalid
@@ -35,5 +51,28 @@ def _db(request: Request) -> Iterator[Session]:
         yield session
 
 
+def _engine(request: Request) -> Engine:
+    return request.app.state.engine
+
+
+def _models_dir(request: Request) -> FilePath:
+    return request.app.state.models_dir
+
+
+def _executor(request: Request) -> LocalExecutor:
+    return request.app.state.executor
+
+
 LiveDep = Annotated[LiveSession, Depends(_live)]
 DbDep = Annotated[Session, Depends(_db)]
+EngineDep = Annotated[Engine, Depends(_engine)]
+ModelsDirDep = Annotated[FilePath, Depends(_models_dir)]
+ExecutorDep = Annotated[LocalExecutor, Depends(_executor)]
+
+
+def get_episode(db: Session, episode_id: int) -> Episode:
+    """The episode with that id; 404 without one."""
+    ep = db.get(Episode, episode_id)
+    if ep is None:
+        raise HTTPException(404, f"no episode {episode_id}")
+    return ep

@@ -2,28 +2,46 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from rdlnav.data import EpisodePublic
+from rdlnav.api.deps import MAX_ROW_ID, RowIdItem
+from rdlnav.data import EpisodePublic, LabelEdit
+from rdlnav.data.queries import BulkAction, EpisodeRow
 
 __all__ = [
+    "BulkDone",
+    "BulkRequest",
     "ControlRequest",
     "DriveRequest",
+    "EditPublic",
+    "EditRequest",
     "EpisodePublic",
+    "EpisodeRow",
+    "ExpertTrack",
+    "ExportDone",
+    "ExportRequest",
+    "GridPreview",
     "Health",
+    "KindPublic",
+    "Metrics",
     "PosePublic",
     "RecordingStart",
     "RecordingStarted",
     "RecordingStopped",
+    "ReplayStarted",
     "StatePublic",
+    "WorldGeometry",
     "WorldRequest",
 ]
 
 
 class _In(BaseModel):
     model_config = ConfigDict(extra="forbid")
+
+
+# -- driving -----------------------------------------------------------------------------------
 
 
 class DriveRequest(_In):
@@ -59,6 +77,19 @@ class Health(BaseModel):
     world: str | None
 
 
+class Metrics(BaseModel):
+    """Live figures of the server: what a slow simulation or a leak would show."""
+
+    threads: int
+    tasks: int
+    rss_mb: float | None = Field(description="resident memory now; null without /proc")
+    max_rss_mb: float
+    real_time_factor: float | None
+    viewer_updates_per_s: float
+    tick_overruns: int
+    tabs: int
+
+
 class PosePublic(BaseModel):
     x: float
     y: float
@@ -91,3 +122,107 @@ class StatePublic(BaseModel):
     error: str | None = Field(
         default=None, description="what went wrong last, e.g. a recording the disk refused"
     )
+
+
+class WorldGeometry(BaseModel):
+    """Route, pits, holes and extent of a world, for top-down maps."""
+
+    route: list[list[float]]
+    extent: tuple[float, float, float, float]
+    pits: list[dict[str, Any]]
+    holes: list[dict[str, Any]]
+
+
+# -- episodes and labels -----------------------------------------------------------------------
+
+
+class BulkRequest(_In):
+    ids: list[RowIdItem] = Field(min_length=1, max_length=10_000)
+    action: BulkAction
+    value: str | None = Field(default=None, max_length=64)
+
+
+class BulkDone(BaseModel):
+    changed: list[int]
+
+
+class ExportRequest(_In):
+    format: Literal["lerobot", "hdf5"]
+    ids: list[RowIdItem] | None = Field(default=None, max_length=100_000)
+    episodes: str | None = Field(default=None, max_length=500, description="a selector")
+
+
+class ExportDone(BaseModel):
+    path: str
+    format: str
+    episodes: int
+    frames: int
+
+
+class ReplayStarted(BaseModel):
+    episode_id: int
+    frames: int
+    seconds: float
+
+
+class GridPreview(BaseModel):
+    """A frame's depth grid and its reconstruction by the newest autoencoder, if any."""
+
+    grid: list[float]
+    guide_cells: list[list[bool]]
+    reconstruction: list[float] | None
+    autoencoder: str | None
+
+
+class ExpertTrack(BaseModel):
+    command: list[float] = Field(description="the noiseless expert's command at every frame")
+
+
+class EditRequest(_In):
+    kind: Literal["command", "exclude", "include", "trim", "tag"]
+    start: int = Field(ge=0, le=MAX_ROW_ID)
+    end: int = Field(ge=0, le=MAX_ROW_ID)
+    command: float | None = None
+    tag: str | None = Field(default=None, max_length=64)
+    author: str | None = Field(default=None, max_length=100)
+
+
+class EditPublic(BaseModel):
+    """A label edit as the labeler shows it."""
+
+    id: int
+    kind: str
+    start: int
+    end: int
+    value: dict[str, Any]
+    author: str | None
+    created_at: str
+    undone: bool
+    dropped: bool
+
+    @classmethod
+    def of(cls, e: LabelEdit) -> EditPublic:
+        """The public form of a stored edit."""
+        return cls(
+            id=e.id,
+            kind=e.kind,
+            start=e.start,
+            end=e.end,
+            value=e.value,
+            author=e.author,
+            created_at=e.created_at.isoformat(),
+            undone=e.undone_at is not None,
+            dropped=e.dropped,
+        )
+
+
+# -- controller kinds --------------------------------------------------------------------------
+
+
+class KindPublic(BaseModel):
+    """A controller kind as the training page lists it."""
+
+    kind: str
+    label: str
+    help: str
+    paper: bool = Field(description="one of the paper's three controllers; else an ablation")

@@ -1,4 +1,4 @@
-"""The HTTP API through the real lifespan: simulation thread, viser, SQLite."""
+"""Driving over HTTP through the real lifespan: simulation thread, viser, the database."""
 
 from __future__ import annotations
 
@@ -12,14 +12,13 @@ from rdlnav.sim import FAILURE_KEYS
 from tests.api.conftest import wait_for
 
 
-def test_health_and_state(client: TestClient) -> None:
-    assert client.get("/api/health").json() == {"status": "ok", "simulation": True, "world": "tiny"}
+def test_state(client: TestClient) -> None:
     s = client.get("/api/state").json()
     assert set(s["pose"]) == {"x", "y", "yaw"} and set(s["failures"]) == set(FAILURE_KEYS)
     assert s["driving"] is False and s["recording"] is None and s["command"] == 0
 
 
-def test_expert_drive_records_frames_in_sqlite(client: TestClient, tmp_path) -> None:  # noqa: ANN001
+def test_expert_drive_records_frames_in_sqlite(client: TestClient) -> None:
     start = client.get("/api/state").json()
     r = client.post("/api/drive", json={"driver": "expert"})
     assert r.status_code == 200 and r.json()["driving"] and r.json()["driver"] == "expert"
@@ -54,37 +53,7 @@ def test_bad_bodies_get_422_naming_the_field(client: TestClient) -> None:
     r = client.post("/api/control", json={"action": "fly"})
     assert r.status_code == 422 and "action" in r.text
     assert client.post("/api/recording/stop").status_code == 409
-    assert client.post("/api/world", json={"world": "../../etc/passwd"}).status_code == 404
     # and the loop is unharmed
     t0 = client.get("/api/state").json()["t"]
     client.post("/api/control", json={"action": "start"})
     wait_for(lambda: client.get("/api/state").json()["t"] > t0 + 0.3)
-
-
-def test_ids_beyond_the_integer_columns_get_422_on_every_engine(client: TestClient) -> None:
-    """PostgreSQL's INTEGER holds 32 bits: a larger id would overflow the driver (a 500)."""
-    too_big = 2**31
-    for method, path in [
-        ("get", f"/api/jobs/{too_big}"),
-        ("post", f"/api/jobs/{too_big}/cancel"),
-        ("get", f"/api/episodes/{too_big}/edits"),
-        ("get", "/api/jobs/1/events?after=" + str(too_big)),
-    ]:
-        r = getattr(client, method)(path)
-        assert r.status_code == 422, (path, r.status_code, r.text)
-    r = client.post("/api/episodes/bulk", json={"action": "delete", "ids": [too_big]})
-    assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", "ids"], r.text
-    assert client.get(f"/api/jobs/{too_big - 1}").status_code == 404, "the largest id is valid"
-
-
-def test_openapi_lists_the_stable_api(client: TestClient) -> None:
-    paths = client.get("/openapi.json").json()["paths"]
-    for p in (
-        "/api/health",
-        "/api/state",
-        "/api/drive",
-        "/api/recording/start",
-        "/api/recording/stop",
-        "/api/episodes",
-    ):
-        assert p in paths

@@ -1,28 +1,14 @@
-"""The labeler's API: non-destructive edits, undo and redo, effective labels, bulk actions."""
+"""Label edits over HTTP: non-destructive edits, undo and redo, and training sees them."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
-import pytest
 from fastapi.testclient import TestClient
 from sqlmodel import Session
 
-from rdlnav.api import AppCfg, create_app
 from rdlnav.data import make_engine
 from rdlnav.learning import effective_labels, load_episodes, parse_selector
-from tests.conftest import record_demos, write_world
-
-
-@pytest.fixture
-def lab(tmp_path: Path, db_url: str) -> Iterator[tuple[TestClient, str]]:
-    world = write_world(tmp_path)
-    record_demos(db_url, world)
-    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
-    with TestClient(app) as c:
-        yield c, db_url
 
 
 def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, str]) -> None:
@@ -59,6 +45,7 @@ def test_relabel_exclude_undo_redo_and_training_sees_it(lab: tuple[TestClient, s
     edits = client.get("/api/episodes/1/edits").json()
     assert [e["kind"] for e in edits] == ["command", "exclude", "tag", "trim"]
     assert [e["dropped"] for e in edits] == [False, False, True, False]
+    assert edits[0]["value"] == {"command": 30.0} and edits[0]["undone"] is False
 
 
 def test_bad_edits_name_the_field(lab: tuple[TestClient, str]) -> None:
@@ -80,35 +67,6 @@ def test_bad_edits_name_the_field(lab: tuple[TestClient, str]) -> None:
     assert client.post("/api/episodes/1/undo").status_code == 409
 
 
-def test_table_bulk_tag_split_and_soft_delete(lab: tuple[TestClient, str]) -> None:
-    client, _ = lab
-    rows = client.get("/api/episodes/table").json()
-    assert [r["id"] for r in rows] == [3, 2, 1]
-    assert sum(rows[0]["commands"].values()) == 40 and set(rows[0]["failures"]) >= {"falling"}
-    client.post("/api/episodes/bulk", json={"ids": [1, 2], "action": "split", "value": "val"})
-    client.post("/api/episodes/bulk", json={"ids": [1], "action": "tag", "value": "clean"})
-    client.post("/api/episodes/bulk", json={"ids": [3], "action": "delete"})
-    assert [r["id"] for r in client.get("/api/episodes/table?split=val").json()] == [2, 1]
-    assert [r["id"] for r in client.get("/api/episodes/table?tag=clean").json()] == [1]
-    assert [r["id"] for r in client.get("/api/episodes/table?deleted=true").json()] == [3]
-    assert 3 not in [e["id"] for e in client.get("/api/episodes").json()]
-    client.post("/api/episodes/bulk", json={"ids": [3], "action": "restore"})
-    assert 3 in [e["id"] for e in client.get("/api/episodes").json()]
-    r = client.post("/api/episodes/bulk", json={"ids": [1], "action": "split", "value": "x"})
-    assert r.status_code == 422
-
-
-def test_frame_images(lab: tuple[TestClient, str]) -> None:
-    client, _ = lab
-    rgb = client.get("/api/episodes/1/frames/3/rgb.jpg")
-    assert rgb.status_code == 200 and rgb.content[:2] == b"\xff\xd8"
-    depth = client.get("/api/episodes/1/frames/3/depth.png")
-    assert depth.content[:4] == b"\x89PNG"
-    assert client.get("/api/episodes/1/frames/999/rgb.jpg").status_code == 404
-    arr = np.frombuffer(client.get("/api/episodes/1/frames/3/depth.jpg").content, np.uint8)
-    assert arr.size > 1000
-
-
 def test_training_reports_the_edited_labels(lab: tuple[TestClient, str], tmp_path: Path) -> None:
     from rdlnav.learning import AutoencoderCfg, TrainCfg, train
 
@@ -126,37 +84,3 @@ def test_training_reports_the_edited_labels(lab: tuple[TestClient, str], tmp_pat
     assert m["excluded_frames"] == 10 and m["train_frames"] + m["val_frames"] == 70
     recorded = client.get("/api/episodes/1/tracks").json()["recorded"][:10]
     assert m["relabelled_frames"] == sum(1 for c in recorded if c != -20)
-
-
-def test_grid_and_reconstruction(lab: tuple[TestClient, str], tmp_path: Path) -> None:
-    from rdlnav.learning import AutoencoderCfg, TrainCfg, train
-
-    client, db = lab
-    g = client.get("/api/episodes/1/grid/0").json()
-    assert len(g["grid"]) == 96 and g["reconstruction"] is None
-    assert len(g["guide_cells"]) == 6 and len(g["guide_cells"][0]) == 8
-    train(
-        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
-        engine=make_engine(db),
-        models_dir=tmp_path / "m",
-    )
-    g = client.get("/api/episodes/1/grid/0").json()
-    assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
-
-
-def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, str]) -> None:
-    import time
-
-    client, _ = lab
-    tracks = client.get("/api/episodes/1/tracks").json()
-    r = client.post("/api/episodes/1/replay")
-    assert r.status_code == 200 and r.json()["frames"] == 40
-    time.sleep(1.0)
-    s = client.get("/api/state").json()
-    assert not s["driving"]
-    dist = [
-        ((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
-        for x, y in zip(tracks["x"], tracks["y"], strict=True)
-    ]
-    nearest = dist.index(min(dist))
-    assert min(dist) < 0.1 and 1 <= nearest <= 5, "about 2.5 recorded frames a second"

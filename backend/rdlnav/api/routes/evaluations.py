@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter, HTTPException, Request
+from fastapi import APIRouter, HTTPException
 from fastapi.responses import FileResponse
 
+from rdlnav.api.deps import ModelsDirDep
 from rdlnav.evaluation import (
     EvalError,
     check_claim,
@@ -24,8 +25,8 @@ __all__ = ["router"]
 router = APIRouter(prefix="/api/evaluations")
 
 
-def _dir(request: Request) -> Path:
-    return request.app.state.models_dir / "evaluations"
+def _dir(models_dir: Path) -> Path:
+    return models_dir / "evaluations"
 
 
 def _rank(ev: dict[str, Any]) -> tuple[float, ...]:
@@ -33,30 +34,19 @@ def _rank(ev: dict[str, Any]) -> tuple[float, ...]:
     return (f["falling"], f["lost_trajectory"], f["too_near_wall"], -ev["mean"]["distance_m"])
 
 
-@router.get("")
-def evaluations(request: Request, world: str | None = None) -> list[dict[str, Any]]:
-    """Every stored evaluation, newest first, without per-run paths."""
-    return list_evaluations(_dir(request), world=world)
-
-
-@router.get("/table")
-def table(request: Request, world: str = "test", group: str | None = None) -> dict[str, Any]:
-    """Table I for a world, the claim check, and the leaderboard of every evaluated model.
-
-    With `group`, the columns pool the runs of that group's evaluations (a `rdlnav reproduce`
-    run, or any label given at evaluation time); without it, each controller's column is its
-    latest evaluation on the world.
-    """
-    evs = list_evaluations(_dir(request), world=world)
+def _columns(evs: list[dict[str, Any]], group: str | None) -> list[dict[str, Any]]:
+    """The evaluations Table I pools: a group's, or each controller's latest."""
     if group is not None:
-        chosen = [e for e in evs if e.get("group") == group]
-    else:
-        latest: dict[str, dict[str, Any]] = {}
-        for e in evs:  # newest first
-            latest.setdefault(e["controller"], e)
-        chosen = list(latest.values())
-    t = table_one(pool_runs(chosen))
-    board = [
+        return [e for e in evs if e.get("group") == group]
+    latest: dict[str, dict[str, Any]] = {}
+    for e in evs:  # newest first
+        latest.setdefault(e["controller"], e)
+    return list(latest.values())
+
+
+def _leaderboard(evs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Every evaluation ranked by falls, lost trajectories, nearness to the wall, distance."""
+    return [
         {
             "rank": i + 1,
             "id": e["id"],
@@ -71,6 +61,27 @@ def table(request: Request, world: str = "test", group: str | None = None) -> di
         }
         for i, e in enumerate(sorted(evs, key=_rank))
     ]
+
+
+@router.get("")
+def evaluations(models_dir: ModelsDirDep, world: str | None = None) -> list[dict[str, Any]]:
+    """Every stored evaluation, newest first, without per-run paths."""
+    return list_evaluations(_dir(models_dir), world=world)
+
+
+@router.get("/table")
+def table(
+    models_dir: ModelsDirDep, world: str = "test", group: str | None = None
+) -> dict[str, Any]:
+    """Table I for a world, the claim check, and the leaderboard of every evaluated model.
+
+    With `group`, the columns pool the runs of that group's evaluations (a `rdlnav reproduce`
+    run, or any label given at evaluation time); without it, each controller's column is its
+    latest evaluation on the world.
+    """
+    evs = list_evaluations(_dir(models_dir), world=world)
+    chosen = _columns(evs, group)
+    t = table_one(pool_runs(chosen))
     return {
         "world": world,
         "group": group,
@@ -78,15 +89,15 @@ def table(request: Request, world: str = "test", group: str | None = None) -> di
         "evaluations": [e["id"] for e in chosen],
         "table": t,
         "claim": check_claim(t),
-        "leaderboard": board,
+        "leaderboard": _leaderboard(evs),
     }
 
 
 @router.get("/{eval_id}")
-def evaluation(eval_id: str, request: Request) -> dict[str, Any]:
+def evaluation(eval_id: str, models_dir: ModelsDirDep) -> dict[str, Any]:
     """One evaluation with its failure events (paths are in the figure)."""
     try:
-        doc = load_evaluation(eval_id, _dir(request))
+        doc = load_evaluation(eval_id, _dir(models_dir))
     except EvalError as e:
         raise HTTPException(404, str(e)) from None
     out = public(doc)
@@ -95,9 +106,10 @@ def evaluation(eval_id: str, request: Request) -> dict[str, Any]:
 
 
 @router.get("/{eval_id}/figure.png")
-def figure(eval_id: str, request: Request) -> FileResponse:
+def figure(eval_id: str, models_dir: ModelsDirDep) -> FileResponse:
+    """The evaluation's trajectory figure."""
     try:
-        doc = load_evaluation(eval_id, _dir(request))
+        doc = load_evaluation(eval_id, _dir(models_dir))
     except EvalError as e:
         raise HTTPException(404, str(e)) from None
     path = Path(doc["path"]) / FIGURE

@@ -1,0 +1,1 @@
+"""The HTTP routers, one per resource; `rdlnav.api.app` includes them."""

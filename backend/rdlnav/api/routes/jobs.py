@@ -1,0 +1,192 @@
+"""Training and evaluation jobs: submit, list, cancel, and follow as server-sent events."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import re
+from collections.abc import AsyncIterator
+from dataclasses import asdict
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, HTTPException, Request
+from fastapi.responses import StreamingResponse
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from sqlalchemy import Engine
+from sqlmodel import Session
+
+from rdlnav.api.deps import DbDep, EngineDep, ExecutorDep, ModelsDirDep, RowId, RowIdQuery
+from rdlnav.control import OutputMode
+from rdlnav.data import JOB_ACTIVE, Job, JobPublic, queries
+from rdlnav.evaluation import resolve_model
+from rdlnav.learning import ModelError, load_record, parse_selector
+from rdlnav.learning.config import TrainCfg
+from rdlnav.learning.dataset import SelectorError
+from rdlnav.learning.kinds import ControllerKind
+from rdlnav.live import LiveSession
+from rdlnav.world import list_worlds
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api")
+_MODEL_ID = re.compile(r"^[A-Za-z0-9_-]{1,100}$")  # an id, never a path
+_DEFAULTS = TrainCfg()
+
+
+class TrainRequest(BaseModel):
+    """A training job; unset values take the paper's defaults (GET /api/training/defaults)."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["train"] = "train"
+    controller: ControllerKind = _DEFAULTS.controller
+    episodes: str | None = Field(
+        default=None, max_length=500, description="selector, e.g. world=train,tag=demo"
+    )
+    autoencoder_episodes: str | None = Field(default=None, max_length=500)
+    autoencoder_id: str | None = Field(default=None, max_length=100)
+    seed: int = Field(default=_DEFAULTS.seed, ge=0, le=2**31 - 1)
+    epochs: int | None = Field(default=None, ge=1, le=100_000)
+    autoencoder_epochs: int | None = Field(default=None, ge=1, le=100_000)
+    output_mode: OutputMode = _DEFAULTS.output_mode
+
+
+class EvalRequest(BaseModel):
+    """An evaluation job: the paper's protocol on one world (see `rdlnav eval`)."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["eval"]
+    model: str = Field(min_length=1, max_length=200, description="expert or a model id")
+    world: str = Field(default="test", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    runs: int = Field(default=5, ge=1, le=50)
+    steps: int = Field(default=1800, ge=1, le=50_000)
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    mode: OutputMode | None = None
+    group: str | None = Field(default=None, max_length=100)
+
+
+def _job_kind(body: Any) -> str:
+    kind = body.get("kind", "train") if isinstance(body, dict) else getattr(body, "kind", "train")
+    return kind if kind in ("train", "eval") else "train"  # the train model names a bad kind
+
+
+# A body without "kind" is a training job.
+JobRequest = Annotated[
+    Annotated[TrainRequest, Tag("train")] | Annotated[EvalRequest, Tag("eval")],
+    Discriminator(_job_kind),
+]
+
+
+@router.get("/training/defaults")
+def training_defaults() -> dict[str, Any]:
+    """The training configuration a job gets for every value it leaves unset."""
+    return asdict(TrainCfg())
+
+
+@router.post("/jobs", status_code=201)
+def create_job(
+    body: JobRequest, request: Request, executor: ExecutorDep, models_dir: ModelsDirDep
+) -> JobPublic:
+    """Queue a training job, or (with "kind": "eval") an evaluation job."""
+    if isinstance(body, EvalRequest):
+        params = _eval_params(body, request.app.state.live, models_dir)
+        job = executor.submit(kind="eval", params=params)
+        return JobPublic.model_validate(job, from_attributes=True)
+    for name in ("episodes", "autoencoder_episodes"):
+        try:
+            parse_selector(getattr(body, name))
+        except SelectorError as e:
+            raise HTTPException(422, f"{name}: {e}") from None
+    if body.autoencoder_id:
+        try:
+            load_record(body.autoencoder_id, models_dir)
+        except ModelError as e:
+            raise HTTPException(422, f"autoencoder_id: {e}") from None
+    params = body.model_dump()
+    try:
+        TrainCfg.from_params(params)  # the worker builds its config from these same params
+    except ValueError as e:
+        raise HTTPException(422, str(e)) from None
+    job = executor.submit(kind=body.kind, params=params)
+    return JobPublic.model_validate(job, from_attributes=True)
+
+
+def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
+    """An evaluation job's parameters, with the world file it runs on; 422 names a bad field."""
+    served = live.world  # the served world counts even outside worlds/
+    if served is not None and served.spec.name == body.world and served.path:
+        world = str(served.path)
+    elif body.world in list_worlds():
+        world = body.world
+    else:
+        raise HTTPException(422, f"world: no world named {body.world!r}; known: {list_worlds()}")
+    if body.model != "expert" and not _MODEL_ID.match(body.model):
+        raise HTTPException(422, f"model: expected expert or a model id, got {body.model!r}")
+    try:
+        resolve_model(body.model, models_dir)
+    except ModelError as e:
+        raise HTTPException(422, f"model: {e}") from None
+    return body.model_dump() | {"world_path": world}
+
+
+@router.get("/jobs")
+def list_jobs(db: DbDep, limit: int = 100) -> list[JobPublic]:
+    """The newest jobs (at most `limit`, 1 to 500), newest first."""
+    rows = queries.list_jobs(session=db, limit=min(max(limit, 1), 500))
+    return [JobPublic.model_validate(j, from_attributes=True) for j in rows]
+
+
+def _job(db: Session, job_id: int) -> Job:
+    job = db.get(Job, job_id)
+    if job is None:
+        raise HTTPException(404, f"no job {job_id}")
+    return job
+
+
+@router.get("/jobs/{job_id}")
+def get_job(job_id: RowId, db: DbDep) -> JobPublic:
+    """One job: status, phase, progress, time left, metrics, result or error."""
+    return JobPublic.model_validate(_job(db, job_id), from_attributes=True)
+
+
+@router.post("/jobs/{job_id}/cancel")
+def cancel_job(job_id: RowId, db: DbDep, executor: ExecutorDep) -> JobPublic:
+    """Ask a queued or running job to stop."""
+    job = _job(db, job_id)
+    if job.status not in JOB_ACTIVE:
+        raise HTTPException(409, f"job {job_id} is already {job.status}")
+    executor.cancel(job_id)
+    db.refresh(job)
+    return JobPublic.model_validate(job, from_attributes=True)
+
+
+@router.get("/jobs/{job_id}/events")
+async def job_events(
+    job_id: RowId, request: Request, engine: EngineDep, after: RowIdQuery = 0
+) -> StreamingResponse:
+    """Server-sent events: every progress/log event, then the job's final state."""
+    with Session(engine) as db:
+        _job(db, job_id)
+    return StreamingResponse(
+        _events(engine, job_id, after, request),
+        media_type="text/event-stream",
+        headers={"Cache-Control": "no-cache"},
+    )
+
+
+async def _events(engine: Engine, job_id: int, after: int, request: Request) -> AsyncIterator[str]:
+    """Each new event as it comes and the job's state, twice a second until the job ends."""
+    last = after
+    while True:
+        with Session(engine) as db:
+            events = queries.job_events(session=db, job_id=job_id, after=last)
+            job = db.get(Job, job_id)
+            assert job is not None
+            state = JobPublic.model_validate(job, from_attributes=True).model_dump(mode="json")
+        for ev in events:
+            last = ev.id
+            yield f"id: {ev.id}\nevent: progress\ndata: {json.dumps(ev.data | {'t': ev.t})}\n\n"
+        yield f"event: job\ndata: {json.dumps(state)}\n\n"
+        if state["status"] not in JOB_ACTIVE or await request.is_disconnected():
+            return
+        await asyncio.sleep(0.5)

@@ -1,0 +1,56 @@
+"""Episodes over HTTP: the labeler's table, bulk actions and soft delete, replay in 3D."""
+
+from __future__ import annotations
+
+import time
+
+from fastapi.testclient import TestClient
+
+from rdlnav.sim import FAILURE_KEYS
+
+
+def test_table_bulk_tag_split_and_soft_delete(lab: tuple[TestClient, str]) -> None:
+    client, _ = lab
+    rows = client.get("/api/episodes/table").json()
+    assert [r["id"] for r in rows] == [3, 2, 1]
+    assert sum(rows[0]["commands"].values()) == 40 and set(rows[0]["failures"]) == set(FAILURE_KEYS)
+    assert rows[0]["duration_s"] == 40 * 0.4 and rows[0]["tags"] == ["random"]
+    client.post("/api/episodes/bulk", json={"ids": [1, 2], "action": "split", "value": "val"})
+    client.post("/api/episodes/bulk", json={"ids": [1], "action": "tag", "value": "clean"})
+    client.post("/api/episodes/bulk", json={"ids": [3], "action": "delete"})
+    assert [r["id"] for r in client.get("/api/episodes/table?split=val").json()] == [2, 1]
+    assert [r["id"] for r in client.get("/api/episodes/table?tag=clean").json()] == [1]
+    assert [r["id"] for r in client.get("/api/episodes/table?deleted=true").json()] == [3]
+    assert [r["id"] for r in client.get("/api/episodes/table?sort=id").json()] == [1, 2]
+    assert 3 not in [e["id"] for e in client.get("/api/episodes").json()]
+    client.post("/api/episodes/bulk", json={"ids": [3], "action": "restore"})
+    assert 3 in [e["id"] for e in client.get("/api/episodes").json()]
+    r = client.post("/api/episodes/bulk", json={"ids": [1], "action": "split", "value": "x"})
+    assert r.status_code == 422
+
+
+def test_a_bulk_action_naming_a_missing_episode_changes_none(lab: tuple[TestClient, str]) -> None:
+    client, _ = lab
+    r = client.post("/api/episodes/bulk", json={"ids": [1, 99], "action": "tag", "value": "x"})
+    assert r.status_code == 404 and r.json()["detail"] == "no episode 99"
+    assert [r["id"] for r in client.get("/api/episodes/table?tag=x").json()] == []
+    r = client.post("/api/episodes/bulk", json={"ids": [1], "action": "tag"})
+    assert r.status_code == 422 and "value" in r.json()["detail"]
+    ok = client.post("/api/episodes/bulk", json={"ids": [1, 2], "action": "tag", "value": "x"})
+    assert ok.json() == {"changed": [1, 2]}
+
+
+def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, str]) -> None:
+    client, _ = lab
+    tracks = client.get("/api/episodes/1/tracks").json()
+    r = client.post("/api/episodes/1/replay")
+    assert r.status_code == 200 and r.json()["frames"] == 40
+    time.sleep(1.0)
+    s = client.get("/api/state").json()
+    assert not s["driving"]
+    dist = [
+        ((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
+        for x, y in zip(tracks["x"], tracks["y"], strict=True)
+    ]
+    nearest = dist.index(min(dist))
+    assert min(dist) < 0.1 and 1 <= nearest <= 5, "about 2.5 recorded frames a second"

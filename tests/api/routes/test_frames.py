@@ -1,0 +1,61 @@
+"""An episode's frames over HTTP: images, depth grids with their reconstruction, the expert."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from fastapi.testclient import TestClient
+
+from rdlnav.control import COMMANDS
+from rdlnav.data import make_engine
+
+
+def test_frame_images(lab: tuple[TestClient, str]) -> None:
+    client, _ = lab
+    rgb = client.get("/api/episodes/1/frames/3/rgb.jpg")
+    assert rgb.status_code == 200 and rgb.content[:2] == b"\xff\xd8"
+    depth = client.get("/api/episodes/1/frames/3/depth.png")
+    assert depth.content[:4] == b"\x89PNG"
+    assert client.get("/api/episodes/1/frames/999/rgb.jpg").status_code == 404
+    arr = np.frombuffer(client.get("/api/episodes/1/frames/3/depth.jpg").content, np.uint8)
+    assert arr.size > 1000
+
+
+def test_grid_and_reconstruction(lab: tuple[TestClient, str], tmp_path: Path) -> None:
+    from rdlnav.learning import AutoencoderCfg, TrainCfg, train
+
+    client, db = lab
+    g = client.get("/api/episodes/1/grid/0").json()
+    assert len(g["grid"]) == 96 and g["reconstruction"] is None
+    assert len(g["guide_cells"]) == 6 and len(g["guide_cells"][0]) == 8
+    assert client.get("/api/episodes/1/grid/999").status_code == 404
+    train(
+        TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
+        engine=make_engine(db),
+        models_dir=tmp_path / "m",
+    )
+    g = client.get("/api/episodes/1/grid/0").json()
+    assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
+
+
+def test_the_expert_track_repeats_the_clean_experts_labels(lab: tuple[TestClient, str]) -> None:
+    from rdlnav.control import ExpertController, rollout
+    from rdlnav.data import Recorder
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    client, db = lab
+    world = load_world("train")  # the expert needs the episode's world file
+    sim, rec = Simulation(world), Recorder(make_engine(db))
+    episode = rec.start(world="train", driver="expert", control_period_s=0.4)
+    rollout(sim, ExpertController(world), steps=15, on_step=rec.add)
+    rec.stop()
+    sim.close()
+    recorded = client.get(f"/api/episodes/{episode}/tracks").json()["recorded"]
+    expert = client.get(f"/api/episodes/{episode}/expert").json()["command"]
+    assert len(expert) == 15 and expert == recorded
+    assert set(expert) <= set(COMMANDS.values)
+    r = client.get("/api/episodes/1/expert")  # recorded on a world that is not in worlds/
+    assert r.status_code == 404 and "'tiny' is not a world file" in r.json()["detail"]
+    assert client.get("/api/episodes/9/expert").status_code == 404
