@@ -1,11 +1,10 @@
 // Training page: start jobs, follow one live over server-sent events, list jobs and models.
-import { getJSON, postJSON } from "/static/http.js";
+import { $, el, option, row, say } from "/static/lib/dom.js";
+import { getJSON, postJSON } from "/static/lib/http.js";
+import { jobPanel } from "/static/lib/jobs.js";
+import { mountNav } from "/static/lib/nav.js";
 
-const $ = (id) => document.getElementById(id);
-let source = null;
 let curves = { autoencoder: [], train: [], val: [] };
-
-function say(text) { $("message").textContent = text; }
 
 function fmtTime(s) {
   if (s === null || s === undefined) return "–";
@@ -36,12 +35,12 @@ function drawCurves() {
   }
 }
 
-function showJob(job) {
-  $("job-title").textContent = `${job.id} · ${job.params.controller}`;
-  $("bar").style.width = `${Math.round(100 * job.progress)}%`;
+function jobStatus(job) {
   const phase = job.phase ? ` · ${job.phase}` : "";
-  $("job-status").textContent = `${job.status}${phase} · ${Math.round(100 * job.progress)}% · ${fmtTime(job.eta_s)} left${job.error ? " · " + job.error : ""}`;
-  $("cancel").hidden = !["queued", "running"].includes(job.status);
+  return `${job.status}${phase} · ${Math.round(100 * job.progress)}% · ${fmtTime(job.eta_s)} left${job.error ? " · " + job.error : ""}`;
+}
+
+function showResult(job) {
   if (job.status === "succeeded" && job.result) {
     const m = job.metrics || {};
     $("result").hidden = false;
@@ -51,35 +50,31 @@ function showJob(job) {
       `training MSE ${m.train_mse?.toFixed?.(1)}, accuracy ${(100 * m.train_command_accuracy).toFixed(1)}%`,
       `${m.train_frames} training frames in ${m.train_episodes} episodes, ${m.val_frames} validation frames; ${m.train_seconds} s`,
       `labeler edits used: ${m.relabelled_frames ?? 0} frames relabelled, ${m.excluded_frames ?? 0} excluded`];
-    for (const l of lines) { const p = document.createElement("div"); p.textContent = l; $("result").appendChild(p); }
-    const b = document.createElement("button"); b.textContent = "Drive with it"; b.onclick = () => drive(job.result.model_id);
+    for (const l of lines) $("result").appendChild(el("div", l));
+    const b = el("button", "Drive with it"); b.onclick = () => drive(job.result.model_id);
     $("result").appendChild(b);
   } else {
     $("result").hidden = true;
   }
 }
 
-function follow(jobId) {
-  if (source) source.close();
-  curves = { autoencoder: [], train: [], val: [] };
-  $("log").textContent = "";
+function onProgress(e) {
+  if (e.epoch === undefined) return;
+  if (e.phase === "autoencoder") curves.autoencoder.push([e.epoch, e.loss]);
+  else { curves.train.push([e.epoch, e.loss]); if (e.val_loss !== undefined) curves.val.push([e.epoch, e.val_loss]); }
   drawCurves();
-  source = new EventSource(`/api/jobs/${jobId}/events`);
-  source.addEventListener("progress", (ev) => {
-    const e = JSON.parse(ev.data);
-    if (e.log) $("log").textContent += `[${e.t.toFixed(1)} s] ${e.log}\n`;
-    if (e.epoch !== undefined) {
-      if (e.phase === "autoencoder") curves.autoencoder.push([e.epoch, e.loss]);
-      else { curves.train.push([e.epoch, e.loss]); if (e.val_loss !== undefined) curves.val.push([e.epoch, e.val_loss]); }
-      drawCurves();
-    }
-  });
-  source.addEventListener("job", (ev) => {
-    const job = JSON.parse(ev.data);
-    showJob(job);
-    if (!["queued", "running"].includes(job.status)) { source.close(); loadJobs(); loadModels(); }
-  });
 }
+
+const panel = jobPanel({
+  keep: (j) => j.kind !== "eval",
+  title: (job) => `${job.id} · ${job.params.controller}`,
+  status: jobStatus,
+  cells: (j) => [j.id, j.params.controller, j.status, `${Math.round(100 * j.progress)}%`, j.result ? j.result.model_id : (j.error || ""), new Date(j.created_at).toLocaleString()],
+  onJob: showResult,
+  onEvent: onProgress,
+  onStart: () => { curves = { autoencoder: [], train: [], val: [] }; drawCurves(); },
+  onEnd: () => { panel.load(); loadModels(); },
+});
 
 async function drive(modelId) {
   try {
@@ -88,19 +83,17 @@ async function drive(modelId) {
   } catch (err) { say(err.message); }
 }
 
-async function loadJobs() {
-  const jobs = (await getJSON("/api/jobs")).filter((j) => j.kind !== "eval");
-  $("jobs").innerHTML = "";
-  for (const j of jobs) {
-    const tr = document.createElement("tr");
-    for (const v of [j.id, j.params.controller, j.status, `${Math.round(100 * j.progress)}%`, j.result ? j.result.model_id : (j.error || ""), new Date(j.created_at).toLocaleString()]) {
-      const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
-    }
-    tr.style.cursor = "pointer";
-    tr.onclick = () => follow(j.id);
-    $("jobs").appendChild(tr);
+function modelRow(m) {
+  const mm = m.metrics || {};
+  const acc = mm.val_command_accuracy;
+  const tr = row([m.id, m.kind, mm.val_mse !== undefined && mm.val_mse !== null ? mm.val_mse.toFixed(1) : (mm.val_reconstruction_mse?.toFixed?.(3) ?? "–"), acc !== undefined && acc !== null ? `${(100 * acc).toFixed(1)}%` : "–", mm.train_frames ?? mm.frames ?? "–"]);
+  const td = el("td");
+  if (m.kind !== "autoencoder") {
+    const b = el("button", "Drive"); b.onclick = () => drive(m.id); td.appendChild(b);
+    const e = el("a", " Evaluate"); e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);
   }
-  return jobs;
+  tr.appendChild(td);
+  return tr;
 }
 
 async function loadModels() {
@@ -108,23 +101,22 @@ async function loadModels() {
   $("models").innerHTML = "";
   $("ae-id").length = 1;
   for (const m of models) {
-    if (m.kind === "autoencoder") {
-      const o = document.createElement("option"); o.value = m.id; o.textContent = m.id; $("ae-id").appendChild(o);
-    }
-    const tr = document.createElement("tr");
-    const mm = m.metrics || {};
-    const acc = mm.val_command_accuracy;
-    for (const v of [m.id, m.kind, mm.val_mse !== undefined && mm.val_mse !== null ? mm.val_mse.toFixed(1) : (mm.val_reconstruction_mse?.toFixed?.(3) ?? "–"), acc !== undefined && acc !== null ? `${(100 * acc).toFixed(1)}%` : "–", mm.train_frames ?? mm.frames ?? "–"]) {
-      const td = document.createElement("td"); td.textContent = v; tr.appendChild(td);
-    }
-    const td = document.createElement("td");
-    if (m.kind !== "autoencoder") {
-      const b = document.createElement("button"); b.textContent = "Drive"; b.onclick = () => drive(m.id); td.appendChild(b);
-      const e = document.createElement("a"); e.textContent = " Evaluate"; e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);
-    }
-    tr.appendChild(td);
-    $("models").appendChild(tr);
+    if (m.kind === "autoencoder") $("ae-id").appendChild(option(m.id));
+    $("models").appendChild(modelRow(m));
   }
+}
+
+function showKindHelp() {
+  const chosen = $("controller").selectedOptions[0];
+  $("controller-help").textContent = chosen ? chosen.title : "";
+}
+
+async function loadKinds() {
+  const [kinds, defaults] = await Promise.all([getJSON("/api/kinds"), getJSON("/api/training/defaults")]);
+  for (const k of kinds) { const o = option(k.kind, k.label); o.title = k.help; $("controller").appendChild(o); }
+  $("controller").value = defaults.controller;
+  showKindHelp();
+  $("defaults").textContent = JSON.stringify(defaults, null, 2);
 }
 
 $("job-form").addEventListener("submit", async (e) => {
@@ -141,16 +133,13 @@ $("job-form").addEventListener("submit", async (e) => {
   try {
     const job = await postJSON("/api/jobs", body);
     say(`job ${job.id} started`);
-    follow(job.id);
-    loadJobs();
+    panel.follow(job.id);
+    panel.load();
   } catch (err) { say(err.message); }
 });
+$("controller").addEventListener("change", showKindHelp);
 
-$("cancel").addEventListener("click", async () => {
-  const id = $("job-title").textContent.split(" ")[0];
-  try { await postJSON(`/api/jobs/${id}/cancel`); } catch (err) { say(err.message); }
-});
-
-getJSON("/api/training/defaults").then((d) => { $("defaults").textContent = JSON.stringify(d, null, 2); });
+mountNav();
+loadKinds().catch((err) => say(err.message));
 loadModels();
-loadJobs().then((jobs) => { if (jobs.length) follow(jobs[0].id); });
+panel.load().then((jobs) => { if (jobs.length) panel.follow(jobs[0].id); });

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from playwright.sync_api import sync_playwright
@@ -51,3 +52,50 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
     assert first_row.startswith("Falling and losing balance")
     assert "expert-tiny-s0-2x20" not in board and "expert" in board and "2 × 20" in board
     assert [(j["kind"], j["status"]) for j in jobs] == [("eval", "succeeded")]
+
+
+def _table(columns: list[tuple[str, str]]) -> dict:
+    """A Table I document with one row, in the shape GET /api/evaluations/table returns."""
+    cells = {key: {"mean": 1.0, "std": 0.5, "paper": 3} for key, _ in columns}
+    return {
+        "table": {
+            "columns": [{"key": key, "label": label} for key, label in columns],
+            "rows": [{"key": "falling", "label": "Falling", "cells": cells}],
+            "runs": {key: 2 for key, _ in columns},
+        },
+        "claim": {"holds": None, "checks": [], "why": "more evaluations"},
+        "evaluations": [],
+        "groups": [],
+        "leaderboard": [],
+    }
+
+
+def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    try:
+        kinds = get_json(f"{base}/api/kinds")
+        paper = next(k for k in kinds if k["paper"])
+        ours = next(k for k in kinds if not k["paper"])
+        doc = _table([(paper["kind"], paper["label"]), (ours["kind"], ours["label"])])
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1500, "height": 1100})
+            page.route(
+                "**/api/evaluations/table?*",
+                lambda route: route.fulfill(content_type="application/json", body=json.dumps(doc)),
+            )
+            page.goto(f"{base}/eval")
+            page.wait_for_selector("#table-one tbody tr")
+            heads = page.eval_on_selector_all("#table-one th", "ths => ths.map(t => t.textContent)")
+            cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert heads == [
+        "failure (mean ± std per run)",
+        f"{paper['label']} (2 runs)",
+        f"{paper['label']} paper",
+        f"{ours['label']} (2 runs)",
+    ]
+    assert cells == ["Falling", "1.0 ± 0.5", "3", "1.0 ± 0.5"]

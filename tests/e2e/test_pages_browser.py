@@ -1,0 +1,76 @@
+"""Every page in a real headless Chromium: one header with the links between the pages, no
+script errors, and the training page's controller choices read from the server's kinds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from tests.conftest import get_json, start_server, write_world
+from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+
+PAGES = {
+    "/": "Drive & record",
+    "/label": "Label",
+    "/train": "Train & models",
+    "/eval": "Evaluate",
+}
+
+
+def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    seen: dict[str, tuple[str, list[str], list[str], list[str]]] = {}
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            for path in PAGES:
+                page = browser.new_page(viewport={"width": 1400, "height": 900})
+                errors: list[str] = []
+                page.on("pageerror", lambda e, errors=errors: errors.append(str(e)))
+                page.goto(base + path, wait_until="load")
+                page.wait_for_selector("header nav a")
+                links = page.eval_on_selector_all(
+                    "header nav a", "as => as.map(a => a.getAttribute('href'))"
+                )
+                bold = page.eval_on_selector_all("header nav b", "bs => bs.map(b => b.textContent)")
+                seen[path] = (page.inner_text("header h1"), links, bold, errors)
+                page.close()
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    for path, label in PAGES.items():
+        title, links, bold, errors = seen[path]
+        assert title == "rdlnav"
+        assert bold == [label], f"{path} shows itself in bold"
+        assert links == [other for other in PAGES if other != path], f"{path} links the others"
+        assert not errors, f"{path}: {errors}"
+
+
+def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    try:
+        kinds = get_json(f"{base}/api/kinds")
+        default = get_json(f"{base}/api/training/defaults")["controller"]
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            page.goto(base + "/train")
+            page.wait_for_function("document.querySelector('#controller').options.length > 0")
+            options = page.eval_on_selector_all(
+                "#controller option", "os => os.map(o => [o.value, o.textContent])"
+            )
+            chosen = page.input_value("#controller")
+            shown_help = page.inner_text("#controller-help")
+            last = kinds[-1]
+            page.select_option("#controller", last["kind"])
+            last_help = page.inner_text("#controller-help")
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert options == [[k["kind"], k["label"]] for k in kinds]
+    assert chosen == default, "the training default is chosen"
+    assert shown_help == next(k["help"] for k in kinds if k["kind"] == default)
+    assert last_help == last["help"]
