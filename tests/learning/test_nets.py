@@ -16,7 +16,10 @@ from rdlnav.learning import (
     MLPLSTMCfg,
     RDLCfg,
 )
-from rdlnav.learning.training import SCALE, _fit_recurrent, _fit_sdl
+from rdlnav.learning.config import TrainCfg
+from rdlnav.learning.heads import Head, LinearHead, build_head
+from rdlnav.learning.kinds import KINDS
+from rdlnav.learning.nets import SCALE
 
 
 def test_autoencoder_widths_and_activations() -> None:
@@ -54,8 +57,8 @@ def test_sdl_weights_equal_numpy_least_squares() -> None:
     head = _fit_sdl([(x[:300], y[:300]), (x[300:], y[300:])])
     a = np.concatenate([x, np.ones((500, 1))], axis=1)
     w, *_ = np.linalg.lstsq(a, y / SCALE, rcond=None)
-    assert np.allclose(head.weight.detach().numpy()[0], w[:-1], atol=1e-5)
-    assert head.bias.item() == pytest.approx(w[-1], abs=1e-5)
+    assert np.allclose(head.net.weight.detach().numpy()[0], w[:-1], atol=1e-5)
+    assert head.net.bias.item() == pytest.approx(w[-1], abs=1e-5)
 
 
 def _memory_task(n: int, length: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -72,30 +75,29 @@ def _memory_task(n: int, length: int, seed: int) -> list[tuple[np.ndarray, np.nd
     return seqs
 
 
-def _fit_quietly(net: torch.nn.Module, train: list, *, epochs: int, lr: float) -> None:
-    _fit_recurrent(
-        net,  # type: ignore[arg-type]
-        train,
-        epochs=epochs,
-        window=60,
-        lr=lr,
-        weight_decay=0.0,
-        clip=1.0,
-        val=[],
-        progress=lambda e: None,
-        should_stop=lambda: False,
-    )
+def _fit_quietly(head: Head, train: list) -> Head:
+    head.fit(train, [], progress=lambda e: None, should_stop=lambda: False)
+    return head
+
+
+def _fit_sdl(train: list) -> Head:
+    return _fit_quietly(LinearHead(24), train)
+
+
+def _recurrent(kind: str, *, epochs: int, lr: float) -> Head:
+    """The kind's head over 24 inputs, on a schedule for the memory task."""
+    schedule = {"epochs": epochs, "window": 60, "lr": lr, "weight_decay": 0.0, "clip_grad": 1.0}
+    cfg = TrainCfg(rdl=RDLCfg(**schedule), mlp_lstm=MLPLSTMCfg(**schedule))
+    return build_head(KINDS[kind], 24, cfg)
 
 
 def test_rdl_learns_what_a_memoryless_model_cannot() -> None:
     torch.manual_seed(0)
     train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
-    net = ElmanRDL(24, 24)
-    _fit_quietly(net, train, epochs=300, lr=0.02)
-    from rdlnav.learning.training import _evaluate
-
-    rdl = _evaluate(net, test)
-    sdl = _evaluate(_fit_sdl(train), test)
+    head = _recurrent("rdl", epochs=300, lr=0.02)
+    assert isinstance(head.net, ElmanRDL) and head.net.hidden == 24
+    rdl = _fit_quietly(head, train).evaluate(test)
+    sdl = _fit_sdl(train).evaluate(test)
     assert rdl["command_accuracy"] > 0.95
     assert sdl["command_accuracy"] < 0.9 and rdl["mse"] < 0.3 * sdl["mse"]
 
@@ -104,14 +106,12 @@ def test_mlp_lstm_classifies_the_commands_as_the_paper_does() -> None:
     """One output unit per command, cross-entropy; the most likely command drives."""
     torch.manual_seed(0)
     train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
-    net = MLPLSTM(24, MLPLSTMCfg())
-    assert net.out.out_features == 3
-    _fit_quietly(net, train, epochs=150, lr=0.01)
-    from rdlnav.learning.training import _evaluate, _predict
-
-    preds = _predict(net, test[0][0])
+    head = _recurrent("mlp-lstm", epochs=150, lr=0.01)
+    assert isinstance(head.net, MLPLSTM) and head.net.out.out_features == 3
+    _fit_quietly(head, train)
+    preds = head.predict(test[0][0])
     assert set(np.unique(preds)) <= {-20.0, 0.0, 30.0}, "outputs are commands, not averages"
-    result = _evaluate(net, test)
+    result = head.evaluate(test)
     assert result["command_accuracy"] > 0.95 and result["loss"] < 0.2
 
 
@@ -121,11 +121,11 @@ def test_the_mlp_ablation_has_no_memory() -> None:
     beyond it, where the MLP-LSTM with the same training solves it."""
     torch.manual_seed(0)
     train, test = _memory_task(24, 60, 0), _memory_task(8, 60, 1)
-    net = MLPLSTM(24, MLPLSTMCfg(memory=False))
+    head = _recurrent("mlp", epochs=150, lr=0.01)
+    net = head.net
+    assert isinstance(net, MLPLSTM)
     assert not any(isinstance(m, torch.nn.LSTM) for m in net.modules())
-    _fit_quietly(net, train, epochs=150, lr=0.01)
-    from rdlnav.learning.training import _evaluate
-
+    _fit_quietly(head, train)
     x = torch.from_numpy(test[0][0])[None]
     changed_past = x.clone()
     changed_past[0, :30] = torch.rand(30, 24)
@@ -135,4 +135,4 @@ def test_the_mlp_ablation_has_no_memory() -> None:
         other, _ = net(changed_past, state)
     assert torch.equal(now[0, 30:], other[0, 30:]), "the past changes nothing"
     # It can only learn the cue's own step (1 in 6 of the +30 labels).
-    assert _evaluate(net, test)["command_accuracy"] < 0.9
+    assert head.evaluate(test)["command_accuracy"] < 0.9

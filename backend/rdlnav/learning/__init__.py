@@ -39,10 +39,10 @@ _EXPORTS = {
     "ModelRecord": "registry",
     "list_models": "registry",
     "load_record": "registry",
-    "Cancelled": "training",
-    "TrainCfg": "training",
+    "Cancelled": "progress",
+    "TrainCfg": "config",
     "train": "training",
-    "train_autoencoder": "training",
+    "train_autoencoder": "autoencoder_training",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -18,11 +18,12 @@ __all__ = [
     "PAPER_KINDS",
     "ControllerKind",
     "KindSpec",
+    "Net",
     "kind_spec",
 ]
 
 ControllerKind = Literal["sdl", "rdl", "mlp-lstm", "mlp", "rdl-grid"]
-Net = Literal["linear", "elman", "mlp-lstm"]
+Net = Literal["linear", "elman", "mlp_lstm"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -66,7 +67,7 @@ KINDS: dict[str, KindSpec] = {
             name="mlp-lstm",
             label="MLP-LSTM",
             help="the 96 grid values end to end (the paper's baseline 2)",
-            net="mlp-lstm",
+            net="mlp_lstm",
             uses_encoder=False,
             uses_expert_features=False,
             memory=True,
@@ -76,7 +77,7 @@ KINDS: dict[str, KindSpec] = {
             name="mlp",
             label="MLP (no memory)",
             help="ablation: the MLP-LSTM without its LSTM",
-            net="mlp-lstm",
+            net="mlp_lstm",
             uses_encoder=False,
             uses_expert_features=False,
             memory=False,

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 N_COMMANDS = 3  # {-20, 0, +30}: the classes of a classifying output layer
+SCALE = 30.0  # a regressing output is a command in units of 30 degrees
 
 __all__ = [
     "Autoencoder",
@@ -30,7 +31,7 @@ __all__ = [
     "MLPLSTM",
     "MLPLSTMCfg",
     "RDLCfg",
-    "SDLHead",
+    "SCALE",
 ]
 
 
@@ -54,6 +55,7 @@ class Encoder(nn.Module):
         for i, (a, b) in enumerate(zip(widths[:-1], widths[1:], strict=True)):
             layers += [nn.Linear(a, b), nn.Sigmoid() if i == len(widths) - 2 else nn.Tanh()]
         self.net = nn.Sequential(*layers)
+        self.widths = widths
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
@@ -75,17 +77,6 @@ class Autoencoder(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.decoder(self.encoder(x))
-
-
-class SDLHead(nn.Module):
-    """One linear output unit over v; its weights come from least squares, not gradients."""
-
-    def __init__(self, n_in: int) -> None:
-        super().__init__()
-        self.out = nn.Linear(n_in, 1)
-
-    def forward(self, v: torch.Tensor) -> torch.Tensor:
-        return self.out(v).squeeze(-1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,6 +112,11 @@ class ElmanRDL(nn.Module):
         self.w_rec = nn.Linear(hidden, hidden, bias=False)
         self.out = nn.Linear(hidden, 1)
         self.hidden = hidden
+
+    @property
+    def classes(self) -> bool:
+        """False: one linear output unit, a command in units of SCALE degrees."""
+        return False
 
     def initial_state(self, batch: int) -> torch.Tensor:
         return torch.zeros(batch, self.hidden)
@@ -175,9 +171,14 @@ class MLPLSTM(nn.Module):
             self.lstm = nn.LSTM(width, cfg.lstm, batch_first=True)
         else:  # the same width without a state: each step sees its own frame only
             self.feedforward = nn.Sequential(nn.Linear(width, cfg.lstm), nn.Tanh())
-        self.classes = cfg.output == "classes"
+        self.output = cfg.output
         self.out = nn.Linear(cfg.lstm, N_COMMANDS if self.classes else 1)
         self.hidden = cfg.lstm
+
+    @property
+    def classes(self) -> bool:
+        """True: one logit per command; False: one linear unit, in units of SCALE degrees."""
+        return self.output == "classes"
 
     def initial_state(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
         return torch.zeros(1, batch, self.hidden), torch.zeros(1, batch, self.hidden)
