@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +49,8 @@ __all__ = ["AppCfg", "create_app"]
 
 log = logging.getLogger(__name__)
 FRONTEND = PROJECT_ROOT / "frontend"
+_ROUTERS = (health, drive, worlds, episodes, frames, labels, jobs, models, kinds, evaluations)
+_PAGES = {"/": "index.html", "/label": "label.html", "/train": "train.html", "/eval": "eval.html"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -66,44 +69,12 @@ def create_app(cfg: AppCfg) -> FastAPI:
     """The web app; nothing starts until the lifespan runs."""
 
     @asynccontextmanager
-    async def lifespan(app: FastAPI):  # noqa: ANN202
-        engine = make_engine(cfg.db)
-        interrupted = mark_interrupted(engine)
-        if interrupted:
-            log.warning(
-                "episodes left recording by a dead process marked interrupted: %s", interrupted
-            )
-        models_dir = cfg.models_dir or get_settings().models_dir
-        stale = mark_interrupted_jobs(engine)
-        if stale:
-            log.warning("jobs left running by a stopped server marked interrupted: %s", stale)
-        db_url = engine.url.render_as_string(hide_password=False)  # workers connect too
-        executor = LocalExecutor(engine, db_url=db_url, models_dir=models_dir)
-        executor.start()
-        viser_port = cfg.viser_port or free_port()
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL
-            server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
-        live = LiveSession(
-            cfg.live or LiveCfg(world=cfg.world), engine=engine, models_dir=models_dir
-        )
-        live.start()
-        streamer = ViewerStreamer(server, live)
-        streamer.start()
-        hub = ClientHub(live)
-        hub.start()
-        app.state.engine, app.state.live, app.state.hub = engine, live, hub
-        app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer
-        app.state.executor, app.state.models_dir = executor, models_dir
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        _start(app, cfg)
         try:
             yield
         finally:
-            await hub.stop()
-            executor.stop()
-            streamer.stop()
-            live.stop()
-            with contextlib.redirect_stdout(io.StringIO()):
-                server.stop()
-            engine.dispose()
+            await _stop(app)
 
     app = FastAPI(
         title="rdlnav",
@@ -114,44 +85,79 @@ def create_app(cfg: AppCfg) -> FastAPI:
     app.add_middleware(BodyLimit)
     if cfg.token:  # added last, so it runs first: nothing unauthenticated is even read
         app.add_middleware(TokenGate, token=cfg.token)
-    for resource in (health, drive, worlds, episodes, frames, labels, jobs, models, kinds):
+    for resource in _ROUTERS:
         app.include_router(resource.router)
-    app.include_router(evaluations.router)
     app.include_router(viser_proxy.router)
-
-    @app.exception_handler(DBAPIError)
-    async def database_error(request: Request, exc: DBAPIError) -> JSONResponse:
-        """A write that storage refused is 507 with the driver's words, a database that cannot
-        be reached 503; any other database error is a bug and stays a 500."""
-        if (words := refused_write(exc)) is not None:
-            refusal = StorageError(words)
-            log.error("%s %s: %s", request.method, request.url.path, refusal)
-            return JSONResponse({"detail": str(refusal)}, status_code=507)
-        if isinstance(exc, OperationalError):
-            detail = f"the database is unavailable: {driver_words(exc)}"
-            log.error("%s %s: %s", request.method, request.url.path, detail)
-            return JSONResponse({"detail": detail}, status_code=503)
-        raise exc
-
-    @app.websocket("/ws")
-    async def teleop(ws: WebSocket) -> None:
-        await ws.app.state.hub.serve(ws)
-
-    @app.get("/", include_in_schema=False)
-    def index() -> FileResponse:
-        return FileResponse(FRONTEND / "index.html")
-
-    @app.get("/label", include_in_schema=False)
-    def label_page() -> FileResponse:
-        return FileResponse(FRONTEND / "label.html")
-
-    @app.get("/train", include_in_schema=False)
-    def train_page() -> FileResponse:
-        return FileResponse(FRONTEND / "train.html")
-
-    @app.get("/eval", include_in_schema=False)
-    def eval_page() -> FileResponse:
-        return FileResponse(FRONTEND / "eval.html")
-
+    app.add_exception_handler(DBAPIError, _database_error)  # type: ignore[arg-type]
+    app.add_api_websocket_route("/ws", _teleop)
+    for path, page in _PAGES.items():
+        app.add_api_route(path, _page(page), include_in_schema=False)
     app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
     return app
+
+
+def _start(app: FastAPI, cfg: AppCfg) -> None:
+    """Open the database, start the job executor, viser, the live session and its viewers."""
+    engine = make_engine(cfg.db)
+    interrupted = mark_interrupted(engine)
+    if interrupted:
+        log.warning("episodes left recording by a dead process marked interrupted: %s", interrupted)
+    models_dir = cfg.models_dir or get_settings().models_dir
+    stale = mark_interrupted_jobs(engine)
+    if stale:
+        log.warning("jobs left running by a stopped server marked interrupted: %s", stale)
+    db_url = engine.url.render_as_string(hide_password=False)  # workers connect too
+    executor = LocalExecutor(engine, db_url=db_url, models_dir=models_dir)
+    executor.start()
+    viser_port = cfg.viser_port or free_port()
+    with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own (internal) URL
+        server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
+    live = LiveSession(cfg.live or LiveCfg(world=cfg.world), engine=engine, models_dir=models_dir)
+    live.start()
+    streamer = ViewerStreamer(server, live)
+    streamer.start()
+    hub = ClientHub(live)
+    hub.start()
+    app.state.engine, app.state.live, app.state.hub = engine, live, hub
+    app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer
+    app.state.executor, app.state.models_dir = executor, models_dir
+
+
+async def _stop(app: FastAPI) -> None:
+    """Stop what `_start` started, the tabs first and the database last."""
+    s = app.state
+    await s.hub.stop()
+    s.executor.stop()
+    s.streamer.stop()
+    s.live.stop()
+    with contextlib.redirect_stdout(io.StringIO()):
+        s.viser.stop()
+    s.engine.dispose()
+
+
+async def _database_error(request: Request, exc: DBAPIError) -> JSONResponse:
+    """A write that storage refused is 507 with the driver's words, a database that cannot be
+    reached 503; any other database error is a bug and stays a 500."""
+    if (words := refused_write(exc)) is not None:
+        refusal = StorageError(words)
+        log.error("%s %s: %s", request.method, request.url.path, refusal)
+        return JSONResponse({"detail": str(refusal)}, status_code=507)
+    if isinstance(exc, OperationalError):
+        detail = f"the database is unavailable: {driver_words(exc)}"
+        log.error("%s %s: %s", request.method, request.url.path, detail)
+        return JSONResponse({"detail": detail}, status_code=503)
+    raise exc
+
+
+async def _teleop(ws: WebSocket) -> None:
+    await ws.app.state.hub.serve(ws)
+
+
+def _page(name: str) -> Callable[[], FileResponse]:
+    """The route that serves one page of frontend/."""
+
+    def page() -> FileResponse:
+        return FileResponse(FRONTEND / name)
+
+    page.__name__ = name.removesuffix(".html") + "_page"
+    return page

@@ -15,6 +15,7 @@ import websockets
 from fastapi import APIRouter, WebSocket
 from fastapi.responses import HTMLResponse
 from starlette.websockets import WebSocketDisconnect
+from websockets.asyncio.client import ClientConnection
 
 __all__ = ["router"]
 
@@ -24,11 +25,13 @@ _INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
 
 @router.get("/viser/", include_in_schema=False)
 def viser_page() -> HTMLResponse:
+    """viser's own page, served from the installed client build."""
     return HTMLResponse(_INDEX.read_text(encoding="utf-8"))
 
 
 @router.websocket("/viser")
 async def viser_socket(ws: WebSocket) -> None:
+    """The browser's end of the 3D view's WebSocket, piped to viser on loopback."""
     port: int = ws.app.state.viser_port
     offered = ws.scope.get("subprotocols", [])
     try:
@@ -39,6 +42,17 @@ async def viser_socket(ws: WebSocket) -> None:
         await ws.close(1011, "the 3D view is not running")
         return
     await ws.accept(subprotocol=upstream.subprotocol)
+    try:
+        await _pipe(ws, upstream)
+    finally:
+        with contextlib.suppress(Exception, WebSocketDisconnect):
+            await upstream.close()
+        with contextlib.suppress(Exception):
+            await ws.close()
+
+
+async def _pipe(ws: WebSocket, upstream: ClientConnection) -> None:
+    """Copy messages both ways until either side closes."""
 
     async def up() -> None:
         while True:
@@ -60,7 +74,3 @@ async def viser_socket(ws: WebSocket) -> None:
     finally:
         for t in tasks:
             t.cancel()
-        with contextlib.suppress(Exception, WebSocketDisconnect):
-            await upstream.close()
-        with contextlib.suppress(Exception):
-            await ws.close()

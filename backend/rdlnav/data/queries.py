@@ -1,5 +1,5 @@
-"""Reads (and the labeler's bulk writes) behind the episode pages: the episode table in one
-GROUP BY query, an episode's per-frame tracks, frame images and grids, and recorded poses."""
+"""Reads (and the labeler's bulk writes) behind the web pages: the episode table in one GROUP
+BY query, an episode's per-frame tracks, frame images and grids, recorded poses, and jobs."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from sqlalchemy import Subquery, case, func
 from sqlmodel import Session, select
 
 from rdlnav.data.labels import effective
-from rdlnav.data.tables import Episode, Frame, LabelEdit
+from rdlnav.data.tables import Episode, Frame, Job, JobEvent, LabelEdit
 from rdlnav.sim import FAILURE_KEYS
 
 __all__ = [
@@ -32,7 +32,9 @@ __all__ = [
     "episode_tracks",
     "frame_grid",
     "frame_images",
+    "job_events",
     "list_episodes",
+    "list_jobs",
 ]
 
 EpisodeSort = Literal["id", "-id", "frames", "-frames", "world", "started_at", "-started_at"]
@@ -120,15 +122,14 @@ def episode_table(
     filtered and sorted; `commands` are the histogram's bins."""
     counts = _frame_counts(commands)
     names = [*FAILURE_KEYS, *(f"command_{i}" for i in range(len(commands)))]
+    wanted = ((Episode.world, world), (Episode.status, status), (Episode.split, split))
     query = (
         select(Episode, *(func.coalesce(counts.c[n], 0) for n in names))
         .outerjoin(counts, counts.c.episode_id == Episode.id)
         .where(Episode.deleted_at.is_not(None) if deleted else Episode.deleted_at.is_(None))  # type: ignore[union-attr]
+        .where(*(column == value for column, value in wanted if value))
         .order_by(Episode.id)
     )
-    for column, value in ((Episode.world, world), (Episode.status, status), (Episode.split, split)):
-        if value:
-            query = query.where(column == value)
     rows = [
         _row(ep, [int(n) for n in found], commands)
         for ep, *found in session.exec(query).all()
@@ -254,4 +255,20 @@ def episode_edits(*, session: Session, episode_id: int) -> list[LabelEdit]:
         session.exec(
             select(LabelEdit).where(LabelEdit.episode_id == episode_id).order_by(LabelEdit.id)
         ).all()
+    )
+
+
+def list_jobs(*, session: Session, limit: int) -> list[Job]:
+    """The newest `limit` jobs, newest first."""
+    return list(session.exec(select(Job).order_by(Job.id.desc()).limit(limit)).all())  # type: ignore[union-attr]
+
+
+def job_events(*, session: Session, job_id: int, after: int = 0) -> list[JobEvent]:
+    """A job's progress and log events with ids above `after`, oldest first."""
+    return list(
+        session.exec(
+            select(JobEvent)
+            .where(JobEvent.job_id == job_id, JobEvent.id > after)
+            .order_by(JobEvent.id)
+        ).all()  # type: ignore[arg-type]
     )
