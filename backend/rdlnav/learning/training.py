@@ -55,12 +55,13 @@ def train(
     train_eps, val_eps = split_episodes(episodes, val_fraction=cfg.val_fraction, seed=cfg.seed)
     progress(_data_event(episodes, train_eps, val_eps))
 
-    ae = None
+    ae: ModelRecord | None = None
     if spec.uses_encoder:
         ae = autoencoder_for(
             cfg, engine=engine, models_dir=models_dir, progress=progress, should_stop=should_stop
         )
     path = _input_path(spec, ae, train_eps)
+    # The head's initial weights are the next draws from the generator seeded above.
     head = build_head(spec, path.n_inputs, cfg)
     if head.standardize_inputs:
         path = path.standardised_on([e.features for e in train_eps])
