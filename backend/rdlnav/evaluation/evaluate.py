@@ -12,20 +12,23 @@ from __future__ import annotations
 import json
 import re
 import time
-from collections.abc import Callable
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rdlnav.evaluation.executors import OnDone, run_many
 from rdlnav.evaluation.figure import draw_trajectories
-from rdlnav.evaluation.protocol import RunSpec, run_many, summarize
+from rdlnav.evaluation.record import EvalConfig, EvaluationRecord, evaluation_record, public
+from rdlnav.evaluation.run import RunSpec
+from rdlnav.evaluation.table import EXPERT
+from rdlnav.world.spec import WorldSpec
 
 __all__ = [
+    "FIGURE",
+    "RESULTS",
     "EvalError",
     "evaluate",
     "list_evaluations",
     "load_evaluation",
-    "public",
     "resolve_model",
 ]
 
@@ -40,13 +43,29 @@ class EvalError(ValueError):
 
 def resolve_model(ref: str, models_dir: Path) -> dict[str, str]:
     """`expert`, a model id or a model folder -> {"id", "kind", "path"}; checks it can drive."""
-    if ref == "expert":
-        return {"id": "expert", "kind": "expert", "path": "expert"}
+    if ref == EXPERT:
+        return {"id": EXPERT, "kind": EXPERT, "path": EXPERT}
     from rdlnav.learning import LearnedController, load_record
 
     record = load_record(ref, models_dir)  # ModelError names the known ids
     LearnedController(record)  # refuses autoencoders and models of another feature layout
     return {"id": record.id, "kind": record.kind, "path": str(Path(record.path).resolve())}
+
+
+def _specs(model: str, world: Path, cfg: EvalConfig) -> list[RunSpec]:
+    """Run i starts from start pose `seed + i` with controller seed `seed + i`."""
+    return [
+        RunSpec(
+            model=model,
+            world=str(world),
+            index=i,
+            start=cfg.seed + i,
+            seed=cfg.seed + i,
+            steps=cfg.steps,
+            mode=cfg.mode,
+        )
+        for i in range(cfg.runs)
+    ]
 
 
 def evaluate(
@@ -62,9 +81,9 @@ def evaluate(
     workers: int | None = None,
     out_dir: Path | None = None,
     group: str | None = None,
-    on_run: Callable[[dict[str, Any]], None] | None = None,
-) -> dict[str, Any]:
-    """Run the protocol and write results.json and trajectories.png; returns the results.
+    on_run: OnDone | None = None,
+) -> EvaluationRecord:
+    """Run the protocol and write results.json and trajectories.png; returns the record.
 
     Run i starts from start pose `seed + i` with controller seed `seed + i`: a different start
     point per run, the same ones for every controller evaluated with the same seed.
@@ -76,53 +95,40 @@ def evaluate(
     world_path = resolve_world_path(world, worlds_dir).resolve()
     spec = load_world_spec(world_path)
     m = resolve_model(model, models_dir)
-    specs = [
-        RunSpec(
-            model=m["path"],
-            world=str(world_path),
-            index=i,
-            start=seed + i,
-            seed=seed + i,
-            steps=steps,
-            mode=mode,
-        )
-        for i in range(runs)
-    ]
+    cfg = EvalConfig(runs=runs, steps=steps, seed=seed, mode=mode)
     eval_id = f"{m['id']}-{spec.name}-s{seed}-{runs}x{steps}" + (f"-{mode}" if mode else "")
     out = out_dir or models_dir / "evaluations" / eval_id
     t0 = time.perf_counter()
-    results = run_many(specs, workers=workers, on_done=on_run)
-    summary = summarize(results)
-    doc = {
-        "id": eval_id,
-        "model": m["id"],
-        "controller": m["kind"],
-        "world": spec.name,
-        "group": group,
-        "config": {"runs": runs, "steps": steps, "seed": seed, "mode": mode},
-        "runs": results,
-        **summary,
-        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
-        "wall_s": round(time.perf_counter() - t0, 2),
-    }
-    out.mkdir(parents=True, exist_ok=True)
-    title = (
-        f"{m['kind']} {m['id']} on {spec.name}: {runs} runs x {steps} steps, falls "
-        f"{summary['mean']['failures']['falling']:.1f}/run"
+    results = run_many(_specs(m["path"], world_path, cfg), workers=workers, on_done=on_run)
+    record = evaluation_record(
+        eval_id=eval_id,
+        model=m["id"],
+        controller=m["kind"],
+        world=spec.name,
+        group=group,
+        config=cfg,
+        runs=results,
+        wall_s=round(time.perf_counter() - t0, 2),
+        path=str(out),
     )
-    draw_trajectories(spec, results, out / FIGURE, title=title)
-    (out / RESULTS).write_text(json.dumps(doc))
-    doc["path"] = str(out)
-    return doc
+    _write(record, spec, out)
+    return record
 
 
-def public(doc: dict[str, Any]) -> dict[str, Any]:
-    """An evaluation without the per-run paths and events (what `--json` and lists show)."""
-    runs = [{k: v for k, v in r.items() if k not in ("path", "events")} for r in doc["runs"]]
-    return {k: v for k, v in doc.items() if k != "runs"} | {"runs": runs}
+def _write(record: EvaluationRecord, spec: WorldSpec, out: Path) -> None:
+    """The evaluation's folder: its figure and its results.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = record.config
+    title = (
+        f"{record.controller} {record.model} on {spec.name}: {cfg.runs} runs x {cfg.steps} "
+        f"steps, falls {record.mean['failures']['falling']:.1f}/run"
+    )
+    draw_trajectories(spec, record.runs, out / FIGURE, title=title)
+    (out / RESULTS).write_text(json.dumps(record.as_dict()))
 
 
 def load_evaluation(eval_id: str, evals_dir: Path) -> dict[str, Any]:
+    """A stored evaluation's results.json, with the folder it is in as "path"."""
     if not _ID.match(eval_id) or eval_id in (".", ".."):
         raise EvalError(f"not an evaluation id: {eval_id!r}")
     path = evals_dir / eval_id / RESULTS

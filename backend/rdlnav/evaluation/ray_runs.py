@@ -3,8 +3,8 @@
 A task carries what its run needs: the run's spec, the model's files (model.json and
 model.safetensors) and the world file's text. So a worker on another machine needs only the
 rdlnav package installed (with its worlds/robot.xml), not the driver's models/ or worlds/
-folders. A run is a function of its spec and those files, which is why the results equal the
-local executor's for the same seeds (a test checks it on a local Ray head).
+folders. A run is a function of its spec and those files, so the results equal the local
+executor's for the same seeds.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from rdlnav.evaluation.protocol import RunSpec, run_one
+from rdlnav.evaluation.run import RunSpec, run_one
 
 __all__ = ["run_on_ray"]
 

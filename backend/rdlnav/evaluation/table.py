@@ -2,34 +2,27 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from rdlnav.evaluation.stats import cell
+from rdlnav.learning.kinds import ABLATIONS, END_TO_END, KINDS, LINEAR, METHOD, PAPER_KINDS
+
 __all__ = [
-    "ABLATIONS",
-    "CONTROLLERS",
-    "LABELS",
+    "EXPERT",
     "PAPER",
+    "RIVALS",
     "ROWS",
     "check_claim",
+    "label",
     "markdown_table",
     "pool_runs",
     "table_one",
 ]
 
-CONTROLLERS = ("sdl", "rdl", "mlp-lstm")  # the paper's
-# Ours: the MLP-LSTM without its LSTM, to test whether memory is needed, and RDL without its
-# autoencoder (the grid straight into the Elman layer), to test what the encoder costs.
-ABLATIONS = ("mlp", "rdl-grid")
-LABELS = {
-    "sdl": "Basic SDL",
-    "rdl": "RDL",
-    "mlp-lstm": "MLP-LSTM",
-    "mlp": "MLP (no memory)",
-    "rdl-grid": "RDL without autoencoder",
-    "expert": "Expert",
-}
+EXPERT = "expert"  # the scripted driver, evaluated beside the learned controllers
+RIVALS = tuple(k for k in PAPER_KINDS if k != METHOD)  # what the claim compares RDL with
+
 ROWS = {  # every key of rdlnav.sim.failures.FAILURE_KEYS, the paper's two first
     "falling": "Falling and losing balance",
     "too_near_wall": "Too near to wall",
@@ -37,19 +30,20 @@ ROWS = {  # every key of rdlnav.sim.failures.FAILURE_KEYS, the paper's two first
     "no_visible_trajectory": "No visible trajectory (steps)",
     "too_far_wall": "Too far from wall (steps)",
 }
-# Table I of the paper: mean failures per run on its Test world (SPEC section 4).
+# Table I of the paper: mean failures per run on its Test world.
 PAPER: dict[str, dict[str, float]] = {
-    "sdl": {"falling": 13.0, "too_near_wall": 13.0},
-    "rdl": {"falling": 1.6, "too_near_wall": 10.6},
-    "mlp-lstm": {"falling": 15.4, "too_near_wall": 73.2},
+    LINEAR: {"falling": 13.0, "too_near_wall": 13.0},
+    METHOD: {"falling": 1.6, "too_near_wall": 10.6},
+    END_TO_END: {"falling": 15.4, "too_near_wall": 73.2},
 }
+assert tuple(PAPER) == PAPER_KINDS, "the paper's Table I has a column for each paper kind"
 
 
-def _stats(values: Sequence[float]) -> dict[str, float]:
-    n = len(values)
-    mean = sum(values) / n if n else 0.0
-    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else 0.0
-    return {"mean": round(mean, 3), "std": round(std, 3), "n": n}
+def label(kind: str) -> str:
+    """A controller's name in tables and figures (the key itself if it is none we know)."""
+    if kind in KINDS:
+        return KINDS[kind].label
+    return "Expert" if kind == EXPERT else kind
 
 
 def pool_runs(evaluations: Iterable[Mapping[str, Any]]) -> dict[str, list[dict[str, Any]]]:
@@ -62,20 +56,41 @@ def pool_runs(evaluations: Iterable[Mapping[str, Any]]) -> dict[str, list[dict[s
 
 def table_one(runs_by_controller: Mapping[str, Sequence[Mapping[str, Any]]]) -> dict[str, Any]:
     """Mean and sample standard deviation of each failure per run, with the paper's values."""
-    order = [c for c in (*CONTROLLERS, *ABLATIONS, "expert") if c in runs_by_controller]
+    order = [c for c in (*PAPER_KINDS, *ABLATIONS, EXPERT) if c in runs_by_controller]
     order += sorted(set(runs_by_controller) - set(order))
     rows = []
     for key in ROWS:  # the paper's two rows first, then ours
         cells = {}
         for c in order:
-            cell: dict[str, Any] = _stats([r["failures"][key] for r in runs_by_controller[c]])
-            cell["paper"] = PAPER.get(c, {}).get(key)
-            cells[c] = cell
+            stats: dict[str, Any] = cell([r["failures"][key] for r in runs_by_controller[c]])
+            stats["paper"] = PAPER.get(c, {}).get(key)
+            cells[c] = stats
         rows.append({"key": key, "label": ROWS[key], "cells": cells})
     return {
-        "columns": [{"key": c, "label": LABELS.get(c, c)} for c in order],
+        "columns": [{"key": c, "label": label(c)} for c in order],
         "rows": rows,
         "runs": {c: len(runs_by_controller[c]) for c in order},
+    }
+
+
+def _falls_check(other: str, o_f: Mapping[str, Any], rdl_f: Mapping[str, Any]) -> dict[str, Any]:
+    margin = o_f["mean"] - rdl_f["mean"]
+    spread = o_f["std"] + rdl_f["std"]
+    return {
+        "check": f"RDL falls less than {label(other)} beyond the spread",
+        "holds": margin > spread,
+        "detail": f"{label(other)} {o_f['mean']:.1f}+-{o_f['std']:.1f} vs RDL "
+        f"{rdl_f['mean']:.1f}+-{rdl_f['std']:.1f}: margin {margin:.1f}, "
+        f"spread {spread:.1f}",
+    }
+
+
+def _near_check(other: str, o_n: Mapping[str, Any], rdl_n: Mapping[str, Any]) -> dict[str, Any]:
+    return {
+        "check": f"RDL not worse than {label(other)} on too near to wall",
+        "holds": rdl_n["mean"] - o_n["mean"] <= o_n["std"],
+        "detail": f"{label(other)} {o_n['mean']:.1f}+-{o_n['std']:.1f} vs RDL "
+        f"{rdl_n['mean']:.1f}+-{rdl_n['std']:.1f}",
     }
 
 
@@ -88,38 +103,23 @@ def check_claim(table: Mapping[str, Any]) -> dict[str, Any]:
     mean: mean(RDL) <= mean(other) + std(other). RDL's own spread never excuses it.
     """
     cells = {r["key"]: r["cells"] for r in table["rows"]}
-    if not all(c in cells["falling"] for c in CONTROLLERS):
-        return {"holds": None, "checks": [], "why": "needs evaluations of sdl, rdl and mlp-lstm"}
+    if not all(c in cells["falling"] for c in PAPER_KINDS):
+        return {"holds": None, "checks": [], "why": "needs evaluations of " + _names(PAPER_KINDS)}
+    falls, near = cells["falling"], cells["too_near_wall"]
     checks = []
-    rdl_f, rdl_n = cells["falling"]["rdl"], cells["too_near_wall"]["rdl"]
-    for other in ("sdl", "mlp-lstm"):
-        o_f, o_n = cells["falling"][other], cells["too_near_wall"][other]
-        margin = o_f["mean"] - rdl_f["mean"]
-        spread = o_f["std"] + rdl_f["std"]
-        checks.append(
-            {
-                "check": f"RDL falls less than {LABELS[other]} beyond the spread",
-                "holds": margin > spread,
-                "detail": f"{LABELS[other]} {o_f['mean']:.1f}+-{o_f['std']:.1f} vs RDL "
-                f"{rdl_f['mean']:.1f}+-{rdl_f['std']:.1f}: margin {margin:.1f}, "
-                f"spread {spread:.1f}",
-            }
-        )
-        excess = rdl_n["mean"] - o_n["mean"]
-        allowed = o_n["std"]
-        checks.append(
-            {
-                "check": f"RDL not worse than {LABELS[other]} on too near to wall",
-                "holds": excess <= allowed,
-                "detail": f"{LABELS[other]} {o_n['mean']:.1f}+-{o_n['std']:.1f} vs RDL "
-                f"{rdl_n['mean']:.1f}+-{rdl_n['std']:.1f}",
-            }
-        )
+    for other in RIVALS:
+        checks.append(_falls_check(other, falls[other], falls[METHOD]))
+        checks.append(_near_check(other, near[other], near[METHOD]))
     return {"holds": all(c["holds"] for c in checks), "checks": checks}
 
 
-def _fmt(cell: Mapping[str, Any]) -> str:
-    return f"{cell['mean']:.1f} ± {cell['std']:.1f}"
+def _names(kinds: Sequence[str]) -> str:
+    """`a, b and c`."""
+    return ", ".join(kinds[:-1]) + " and " + kinds[-1] if len(kinds) > 1 else "".join(kinds)
+
+
+def _fmt(stats: Mapping[str, Any]) -> str:
+    return f"{stats['mean']:.1f} ± {stats['std']:.1f}"
 
 
 def markdown_table(table: Mapping[str, Any]) -> str:
@@ -136,10 +136,10 @@ def markdown_table(table: Mapping[str, Any]) -> str:
     for row in table["rows"]:
         cells = []
         for c in cols:
-            cell = row["cells"][c["key"]]
-            cells.append(_fmt(cell))
+            stats = row["cells"][c["key"]]
+            cells.append(_fmt(stats))
             if c["key"] in PAPER:
-                cells.append("—" if cell["paper"] is None else f"{cell['paper']:g}")
+                cells.append("—" if stats["paper"] is None else f"{stats['paper']:g}")
         lines.append(f"| {row['label']} | " + " | ".join(cells) + " |")
     runs = ", ".join(f"{c['label']} {table['runs'][c['key']]}" for c in cols)
     lines.append("")

@@ -9,11 +9,10 @@ import pytest
 
 from rdlnav.evaluation import evaluate
 from rdlnav.settings import get_settings
-from tests.evaluation.test_eval import trained  # noqa: F401 (the module's trained model)
 
 
 def test_ray_evaluation_equals_the_local_one(
-    trained: tuple[Path, Path, str],  # noqa: F811
+    trained: tuple[Path, Path, str],
     ray_head: str,
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
@@ -31,10 +30,10 @@ def test_ray_evaluation_equals_the_local_one(
     import ray
 
     assert ray.is_initialized(), "the runs went to the Ray cluster"
-    pids = {r.get("pid") for r in remote["runs"]}
+    pids = {r.get("pid") for r in remote.runs}
     assert os.getpid() not in pids
     strip = ("wall_s", "pid")
-    assert [{k: v for k, v in r.items() if k not in strip} for r in remote["runs"]] == [
+    assert [{k: v for k, v in r.items() if k not in strip} for r in remote.runs] == [
         {k: v for k, v in r.items() if k not in strip} for r in local["runs"]
     ]
-    assert remote["mean"] == local["mean"]
+    assert remote.mean == local.mean

@@ -1,0 +1,173 @@
+"""The reproduction's first two stages: recorded drives on the Train world, then every
+controller kind trained with every seed on them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from functools import partial
+from multiprocessing import get_context
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from rdlnav.evaluation.executors import default_workers
+from rdlnav.learning.kinds import KINDS
+
+if TYPE_CHECKING:
+    from rdlnav.data import Recorder
+    from rdlnav.learning import TrainCfg
+    from rdlnav.world import BuiltWorld
+
+__all__ = ["collect", "train_all"]
+
+Log = Callable[[str], None]
+_RANDOM_SEEDS = 1000  # the random drives' seeds start here, clear of the expert's
+_RANDOM_START = 3  # and their start poses here
+
+
+def collect(
+    world_name: str,
+    db: Path,
+    *,
+    worlds_dir: Path,
+    demo_frames: int,
+    random_frames: int,
+    episode_steps: int,
+    noise: float,
+) -> dict[str, int]:
+    """Noisy-expert demonstrations (tag demo, labelled with the expert's intention) and
+    random drives (tag random) into the database `db`; their frame and episode counts."""
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.world import load_world
+
+    world = load_world(world_name, worlds_dir=worlds_dir)
+    engine = make_engine(db)
+    recorder = Recorder(engine)
+    drive = partial(_drive, world, recorder, episode_steps=episode_steps)
+    demo = drive("expert", demo_frames, tag="demo", noise=noise, clean_labels=True)
+    rand = drive(
+        "random", random_frames, tag="random", seed_base=_RANDOM_SEEDS, start=_RANDOM_START
+    )
+    engine.dispose()
+    return {
+        "demo_frames": sum(e["frames"] for e in demo),
+        "demo_episodes": len(demo),
+        "random_frames": sum(e["frames"] for e in rand),
+        "random_episodes": len(rand),
+    }
+
+
+def _drive(
+    world: BuiltWorld,
+    recorder: Recorder,
+    driver: str,
+    frames: int,
+    *,
+    tag: str,
+    episode_steps: int,
+    noise: float = 0.0,
+    seed_base: int = 0,
+    start: int = 0,
+    clean_labels: bool = False,
+) -> list[dict[str, Any]]:
+    """`frames` recorded steps of `driver`, episode k from start pose `start + k` with seed
+    `seed_base + k`, tagged `tag`; each episode's id and frames."""
+    from rdlnav.collect import drive_episodes
+    from rdlnav.learning.drivers import make_controller
+
+    def controller(k: int) -> Any:
+        return make_controller(
+            driver, world, models_dir=Path(), seed=seed_base + k, noise=noise
+        )  # models_dir: no model drives here
+
+    info = {"world": world.spec.name, "operator": "rdlnav reproduce"}
+    return drive_episodes(
+        world,
+        controller,
+        steps=frames,
+        episode_steps=episode_steps,
+        start=start,
+        recorder=recorder,
+        episode_info=info | {"driver": driver, "tags": [tag]},
+        clean_labels=clean_labels,
+    ).episodes
+
+
+def _train_one(cfg: TrainCfg, db: str, models_dir: str) -> dict[str, Any]:
+    """One training run in a worker process (one torch thread: the pool is the parallelism)."""
+    import torch
+
+    from rdlnav.data import make_engine
+    from rdlnav.learning import train
+
+    torch.set_num_threads(1)
+    engine = make_engine(db)
+    rec = train(cfg, engine=engine, models_dir=Path(models_dir))
+    engine.dispose()
+    return {
+        "controller": rec.kind,
+        "seed": cfg.seed,
+        "model_id": rec.id,
+        "path": rec.path,
+        "autoencoder_id": rec.autoencoder_id,
+        "metrics": rec.metrics,
+    }
+
+
+def train_all(
+    controllers: Sequence[str],
+    seeds: Sequence[int],
+    *,
+    db: Path,
+    models_dir: Path,
+    epochs: int | None,
+    autoencoder_epochs: int | None,
+    workers: int | None,
+    log: Log,
+) -> list[dict[str, Any]]:
+    """Every controller kind with every seed on the demonstrations, sharing one autoencoder
+    (trained on every episode); sorted by kind, then seed."""
+    from rdlnav.learning import TrainCfg
+
+    base = {
+        "episodes": "tag=demo",
+        "autoencoder_episodes": None,  # demonstrations and random drives
+        "output_mode": "continuous",
+        "epochs": epochs,
+        "autoencoder_epochs": autoencoder_epochs,
+    }
+    jobs = [
+        TrainCfg.from_params(base | {"controller": c, "seed": s})
+        for c in controllers
+        for s in seeds
+    ]
+    # The first job that needs the autoencoder trains it; every other one reuses it (frozen).
+    first = next((j for j in jobs if KINDS[j.controller].uses_encoder), None)
+    out: list[dict[str, Any]] = []
+    if first is not None:
+        jobs.remove(first)
+        out.append(_train_one(first, str(db), str(models_dir)))
+        log(f"trained {first.controller} seed {first.seed} and the autoencoder")
+        jobs = [replace(j, autoencoder_id=out[0]["autoencoder_id"]) for j in jobs]
+    out += _train_rest(jobs, workers, db, models_dir, log)
+    return sorted(out, key=lambda r: (list(controllers).index(r["controller"]), r["seed"]))
+
+
+def _train_rest(
+    jobs: list[TrainCfg], workers: int | None, db: Path, models_dir: Path, log: Log
+) -> list[dict[str, Any]]:
+    """Train each job, `workers` at a time in spawned processes; results in job order."""
+    out = []
+    workers = workers or default_workers(len(jobs))
+    if workers <= 1:
+        for j in jobs:
+            out.append(_train_one(j, str(db), str(models_dir)))
+            log(f"trained {j.controller} seed {j.seed}")
+        return out
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
+        for j, fut in zip(jobs, futures, strict=True):
+            out.append(fut.result())
+            log(f"trained {j.controller} seed {j.seed}")
+    return out

@@ -1,0 +1,50 @@
+"""Table I: the columns and rows, the paper's values beside ours, the claim check."""
+
+from __future__ import annotations
+
+from rdlnav.evaluation import check_claim, markdown_table, table_one
+from rdlnav.evaluation.table import RIVALS, label
+from rdlnav.learning.kinds import KINDS, METHOD, PAPER_KINDS
+from rdlnav.sim.failures import FAILURE_KEYS
+
+
+def _runs(falls: list[int], near: list[int]) -> list[dict]:
+    return [
+        {"failures": dict.fromkeys(FAILURE_KEYS, 0) | {"falling": f, "too_near_wall": n}}
+        for f, n in zip(falls, near, strict=True)
+    ]
+
+
+def test_table_one_and_the_claim_check() -> None:
+    table = table_one(
+        {
+            "sdl": _runs([12, 11, 13], [2, 3, 1]),
+            "rdl": _runs([2, 1, 3], [2, 2, 2]),
+            "mlp-lstm": _runs([15, 16, 14], [40, 50, 60]),
+        }
+    )
+    assert [c["key"] for c in table["columns"]] == ["sdl", "rdl", "mlp-lstm"]
+    falls = table["rows"][0]
+    assert falls["key"] == "falling" and falls["cells"]["sdl"]["mean"] == 12.0
+    assert falls["cells"]["sdl"]["std"] == 1.0 and falls["cells"]["rdl"]["paper"] == 1.6
+    assert check_claim(table)["holds"] is True
+    md = markdown_table(table)
+    assert "| Falling and losing balance | 12.0 ± 1.0 | 13 | 2.0 ± 1.0 | 1.6 |" in md
+    # Overlapping spreads: the margin is no longer beyond the run-to-run spread.
+    close = table_one(
+        {
+            "sdl": _runs([4, 1, 7], [0, 0, 0]),
+            "rdl": _runs([2, 1, 3], [0, 0, 0]),
+            "mlp-lstm": _runs([15, 16, 14], [0, 0, 0]),
+        }
+    )
+    claim = check_claim(close)
+    assert claim["holds"] is False
+    assert [c["holds"] for c in claim["checks"]] == [False, True, True, True]
+    assert check_claim(table_one({"rdl": _runs([1], [1])}))["holds"] is None
+
+
+def test_columns_are_labelled_from_the_kinds_table() -> None:
+    assert [label(k) for k in KINDS] == [s.label for s in KINDS.values()]
+    assert label("expert") == "Expert" and label("other") == "other"
+    assert RIVALS == tuple(k for k in PAPER_KINDS if k != METHOD) and len(RIVALS) == 2
