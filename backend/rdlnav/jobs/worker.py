@@ -2,48 +2,27 @@
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
-from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from sqlalchemy import Engine
 from sqlmodel import Session
 
 from rdlnav.data import Job, JobEvent, make_engine
 
-__all__ = ["train_cfg_from_params", "worker_main"]
+__all__ = ["worker_main"]
 
 _AE_SHARE = 0.4  # share of the progress bar for the autoencoder when one is trained
-
-
-def train_cfg_from_params(params: dict[str, Any]):  # noqa: ANN201 (TrainCfg)
-    """A TrainCfg from a job's JSON parameters (validated by the API before queueing)."""
-    from rdlnav.learning import TrainCfg
-
-    cfg = TrainCfg(
-        controller=params.get("controller", "rdl"),
-        episodes=params.get("episodes"),
-        autoencoder_episodes=params.get("autoencoder_episodes"),
-        autoencoder_id=params.get("autoencoder_id"),
-        seed=int(params.get("seed", 0)),
-        output_mode=params.get("output_mode", "continuous"),
-    )
-    if params.get("epochs"):
-        n = int(params["epochs"])
-        cfg = replace(cfg, rdl=replace(cfg.rdl, epochs=n), mlp_lstm=replace(cfg.mlp_lstm, epochs=n))
-    if params.get("autoencoder_epochs"):
-        cfg = replace(
-            cfg, autoencoder=replace(cfg.autoencoder, epochs=int(params["autoencoder_epochs"]))
-        )
-    return cfg
 
 
 class _Reporter:
     """Turns training progress into JobEvent rows, progress and time left."""
 
-    def __init__(self, engine, job_id: int) -> None:  # noqa: ANN001
+    def __init__(self, engine: Engine, job_id: int) -> None:
         self.engine, self.job_id = engine, job_id
         self.t0 = time.monotonic()
         self.ae_trained = False
@@ -85,7 +64,8 @@ class _Reporter:
         return self.cancel
 
 
-def _finish(engine, job_id: int, **fields: Any) -> None:  # noqa: ANN001
+def _finish(engine: Engine, job_id: int, **fields: Any) -> None:
+    """Set the job's final fields and when it finished."""
     with Session(engine) as s:
         job = s.get(Job, job_id)
         assert job is not None
@@ -96,34 +76,39 @@ def _finish(engine, job_id: int, **fields: Any) -> None:  # noqa: ANN001
         s.commit()
 
 
-def _run_eval(params: dict[str, Any], report: _Reporter, models_dir: Path) -> dict[str, Any]:
-    from rdlnav.evaluation import evaluate, public
+JobOutcome = tuple[dict[str, Any], dict[str, Any]]  # the job's metrics and result
+
+
+def _eval_progress(run: dict[str, Any], runs: int) -> dict[str, Any]:
+    """The progress event of one finished evaluation run."""
+    f = run["failures"]
+    return {
+        "phase": "eval",
+        "run": run["run"],
+        "runs": runs,
+        "failures": f,
+        "distance_m": run["distance_m"],
+        "log": f"run {run['run'] + 1}/{runs} (start {run['start']}): falls "
+        f"{f['falling']}, lost {f['lost_trajectory']}, too near {f['too_near_wall']}, "
+        f"{run['distance_m']:.0f} m",
+    }
+
+
+def _run_eval(params: dict[str, Any], report: _Reporter, models_dir: Path) -> JobOutcome:
+    """An evaluation job: the protocol on one world, reported run by run."""
+    from rdlnav.evaluation import evaluate
     from rdlnav.learning import Cancelled
     from rdlnav.settings import get_settings
 
     runs = int(params.get("runs", 5))
-    done: list[dict[str, Any]] = []
 
     def on_run(run: dict[str, Any]) -> None:
-        done.append(run)
-        f = run["failures"]
-        report(
-            {
-                "phase": "eval",
-                "run": run["run"],
-                "runs": runs,
-                "failures": f,
-                "distance_m": run["distance_m"],
-                "log": f"run {run['run'] + 1}/{runs} (start {run['start']}): falls "
-                f"{f['falling']}, lost {f['lost_trajectory']}, too near {f['too_near_wall']}, "
-                f"{run['distance_m']:.0f} m",
-            }
-        )
+        report(_eval_progress(run, runs))
         if report.should_stop():
             raise Cancelled
 
     report({"phase": "eval", "log": f"evaluating {params['model']} on {params['world']}"})
-    doc = evaluate(
+    record = evaluate(
         params["model"],
         params.get("world_path") or params["world"],
         models_dir=models_dir,
@@ -136,39 +121,50 @@ def _run_eval(params: dict[str, Any], report: _Reporter, models_dir: Path) -> di
         group=params.get("group"),
         on_run=on_run,
     )
-    return public(doc)
+    metrics = {"mean": record.mean, "std": record.std}
+    return metrics, {"evaluation_id": record.id, "model_id": record.model, "world": record.world}
 
 
-def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
-    """Entry point of a worker process: run job `job_id` (training or evaluation) to its end."""
-    import os
+def _run_train(
+    params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
+) -> JobOutcome:
+    """A training job: one TrainCfg from the job's parameters."""
+    from rdlnav.learning import TrainCfg, train
 
-    from rdlnav.learning import Cancelled, train
+    record = train(
+        TrainCfg.from_params(params),
+        engine=engine,
+        models_dir=models_dir,
+        progress=report,
+        should_stop=report.should_stop,
+    )
+    return record.metrics, {"model_id": record.id, "controller": record.kind, "path": record.path}
 
-    engine = make_engine(db_url)
+
+def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:
+    """Mark the job running in this process; its kind and parameters."""
     with Session(engine) as s:
         job = s.get(Job, job_id)
         assert job is not None
         job.status, job.pid, job.started_at = "running", os.getpid(), datetime.now(UTC)
-        params, kind = dict(job.params), job.kind
+        kind, params = job.kind, dict(job.params)
         s.add(job)
         s.commit()
+    return kind, params
+
+
+def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
+    """Entry point of a worker process: run job `job_id` (training or evaluation) to its end."""
+    from rdlnav.learning import Cancelled
+
+    engine = make_engine(db_url)
+    kind, params = _start(engine, job_id)
     report = _Reporter(engine, job_id)
     try:
         if kind == "eval":
-            doc = _run_eval(params, report, Path(models_dir))
-            metrics = {"mean": doc["mean"], "std": doc["std"]}
-            result = {"evaluation_id": doc["id"], "model_id": doc["model"], "world": doc["world"]}
+            metrics, result = _run_eval(params, report, Path(models_dir))
         else:
-            record = train(
-                train_cfg_from_params(params),
-                engine=engine,
-                models_dir=Path(models_dir),
-                progress=report,
-                should_stop=report.should_stop,
-            )
-            metrics = record.metrics
-            result = {"model_id": record.id, "controller": record.kind, "path": record.path}
+            metrics, result = _run_train(params, report, engine, Path(models_dir))
     except Cancelled:
         _finish(engine, job_id, status="cancelled", error="cancelled by the user")
     except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
