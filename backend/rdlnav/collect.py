@@ -9,7 +9,7 @@ from typing import Any
 
 from rdlnav.control import Controller, RolloutResult, rollout
 from rdlnav.data import Recorder
-from rdlnav.sim import Simulation
+from rdlnav.sim import Observation, Simulation
 from rdlnav.world import BuiltWorld
 
 __all__ = ["DriveResult", "drive_episodes"]
@@ -54,16 +54,7 @@ def drive_episodes(
             controller = make_controller(k)
             if recorder is not None:
                 recorder.start(control_period_s=sim.control_period_s, **(episode_info or {}))
-
-            def hook(obs, command, _base=done, _c=controller):  # noqa: ANN001, ANN202
-                if recorder is not None:
-                    if clean_labels:
-                        recorder.add(obs, _c.last_clean, applied=command)
-                    else:
-                        recorder.add(obs, command)
-                if on_step is not None:
-                    on_step(_base + obs.step + 1)
-
+            hook = _step_hook(controller, recorder, clean_labels, on_step, base=done)
             result = rollout(sim, controller, steps=n, start=start + k, on_step=hook)
             if recorder is not None:
                 ep_id = recorder.episode_id
@@ -77,3 +68,25 @@ def drive_episodes(
             recorder.stop("interrupted")
         sim.close()
     return out
+
+
+def _step_hook(
+    controller: Controller,
+    recorder: Recorder | None,
+    clean_labels: bool,
+    on_step: Callable[[int], None] | None,
+    *,
+    base: int,
+) -> Callable[[Observation, float], None]:
+    """What each step of an episode does: record the frame, report the overall step count."""
+
+    def hook(obs: Observation, command: float) -> None:
+        if recorder is not None:
+            if clean_labels:
+                recorder.add(obs, controller.last_clean, applied=command)
+            else:
+                recorder.add(obs, command)
+        if on_step is not None:
+            on_step(base + obs.step + 1)
+
+    return hook
