@@ -11,11 +11,13 @@ How a control step runs, and when a key takes effect, is in `rdlnav.live.steppin
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import queue
 import threading
 import time
 from collections import deque
+from concurrent.futures import InvalidStateError
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -179,12 +181,12 @@ class LiveSession:
             try:
                 result = self._handle(command)
             except (SessionError, WorldFileError, ValueError) as e:
-                command.reply.set_exception(e)
+                _reply(command, error=e)
             except Exception as e:  # noqa: BLE001 (nothing a client sends may stop the loop)
-                command.reply.set_exception(self._failure(command, e))
+                _reply(command, error=self._failure(command, e))
             else:
                 self._publish()  # so that a caller reading `state` after the reply sees it
-                command.reply.set_result(result)
+                _reply(command, result=result)
 
     def _failure(self, command: cmd.Command, e: Exception) -> Exception:
         """The reply to a command that failed unexpectedly: a refused write or an internal error."""
@@ -200,7 +202,7 @@ class LiveSession:
     def _drain_refusing(self) -> None:
         while True:
             try:
-                self._queue.get_nowait().reply.set_exception(SessionError("the server stopped"))
+                _reply(self._queue.get_nowait(), error=SessionError("the server stopped"))
             except queue.Empty:
                 return
 
@@ -338,3 +340,12 @@ class LiveSession:
             recordings=self.recordings,
             error=self._error,
         )
+
+
+def _reply(command: cmd.Command, *, result: Any = None, error: BaseException | None = None) -> None:
+    """Answer a command, unless its caller stopped waiting (a tab closed mid-command)."""
+    with contextlib.suppress(InvalidStateError):  # the reply future was cancelled
+        if error is not None:
+            command.reply.set_exception(error)
+        else:
+            command.reply.set_result(result)

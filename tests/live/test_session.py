@@ -1,0 +1,47 @@
+"""The live session's loop: driver names it cannot use, and callers that stop waiting."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from rdlnav.data import make_engine
+from rdlnav.live import LiveCfg, LiveSession, SessionError
+from rdlnav.live import commands as cmd
+from tests.conftest import write_world
+
+
+@pytest.fixture
+def live(tmp_path: Path, db_url: str) -> Iterator[LiveSession]:
+    session = LiveSession(
+        LiveCfg(world=str(write_world(tmp_path))),
+        engine=make_engine(db_url),
+        models_dir=tmp_path / "m",
+    )
+    session.start()
+    yield session
+    session.stop()
+
+
+def test_a_driver_it_cannot_use_is_refused_with_the_reason(live: LiveSession) -> None:
+    with pytest.raises(SessionError, match="unknown driver 'nope': choose one of keyboard"):
+        live.call(cmd.SetDriver(driver="nope"))
+    with pytest.raises(SessionError, match="no model 'missing'"):
+        live.call(cmd.SetDriver(driver="model:missing"))
+    assert live.state["driver"] == "keyboard" and not live.state["driving"]
+    live.call(cmd.SetDriver(driver="expert"))
+    assert live.state["driver"] == "expert" and live.state["driving"]
+
+
+def test_a_caller_that_stops_waiting_does_not_stop_the_simulation(live: LiveSession) -> None:
+    gone = live.submit(cmd.SetDriver(driver="nope"))  # would fail: its answer finds no one
+    assert gone.reply.cancel()
+    left = live.submit(cmd.Action(kind="start"))
+    assert left.reply.cancel()
+    time.sleep(0.3)
+    assert live.alive
+    live.call(cmd.Action(kind="pause"))
+    assert live.state["driving"] is False
