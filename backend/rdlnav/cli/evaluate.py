@@ -54,12 +54,12 @@ def _print_run(run: dict[str, Any]) -> None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from rdlnav.evaluation import evaluate, public
+    from rdlnav.evaluation import evaluate
     from rdlnav.evaluation.table import markdown_table, table_one
     from rdlnav.settings import get_settings
 
     settings = get_settings()
-    doc = evaluate(
+    record = evaluate(
         args.model,
         args.world,
         models_dir=settings.models_dir,
@@ -74,13 +74,13 @@ def _eval(args: argparse.Namespace) -> int:
         on_run=_print_run,
     )
     print(
-        f"{doc['controller']} {doc['model']} on {doc['world']}: "
+        f"{record.controller} {record.model} on {record.world}: "
         f"{args.runs} runs x {args.steps} steps"
     )
-    print(markdown_table(table_one({doc["controller"]: doc["runs"]})))
-    print(f"results: {doc['path']}/results.json, figure: {doc['path']}/trajectories.png")
+    print(markdown_table(table_one({record.controller: record.runs})))
+    print(f"results: {record.path}/results.json, figure: {record.path}/trajectories.png")
     if args.json:
-        print(json.dumps(public(doc)))
+        print(json.dumps(record.public()))
     return 0
 
 

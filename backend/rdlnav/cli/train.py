@@ -61,18 +61,17 @@ def _print_progress(event: dict[str, Any]) -> None:
 
 def _train(args: argparse.Namespace) -> int:
     from rdlnav.data import make_engine
-    from rdlnav.jobs import train_cfg_from_params
-    from rdlnav.learning import train
+    from rdlnav.learning import TrainCfg, train
     from rdlnav.settings import get_settings
 
-    cfg = train_cfg_from_params(
+    cfg = TrainCfg.from_params(
         {
             "controller": args.controller,
             "episodes": args.episodes,
             "seed": args.seed,
             "autoencoder_id": args.autoencoder,
             "autoencoder_episodes": args.ae_episodes,
-            "output_mode": args.mode or "continuous",
+            "output_mode": args.mode,
             "epochs": args.epochs,
             "autoencoder_epochs": args.ae_epochs,
         }
