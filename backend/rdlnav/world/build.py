@@ -80,6 +80,7 @@ class BuiltWorld:
 
     def compile(self) -> mujoco.MjModel:
         """A fresh MjModel with the heightfield samples filled in."""
+        _warnings_to_stderr_only()
         model = mujoco.MjModel.from_xml_string(self.xml)
         span = self.z_max - self.z_min
         for tile in self.tiles:
@@ -93,6 +94,15 @@ class BuiltWorld:
         start = self.spec.starts[index % len(self.spec.starts)]
         offset = start.offset_m or self.spec.route.desired_offset_m
         return self.route.pose_at(start.s, offset)
+
+
+def _warnings_to_stderr_only() -> None:
+    """MuJoCo appends its warnings to MUJOCO_LOG.TXT in the working folder unless told not to;
+    they go to stderr, which is where a user of this program looks."""
+    log = mujoco.MjLogConfig.get()
+    if log.logto_file:
+        log.logto_file = False
+        log.set()
 
 
 def _f(*values: float) -> str:
@@ -312,10 +322,7 @@ def _skeleton(spec: WorldSpec, z_min: float, z_max: float) -> ET.Element:
 
 def build_world(spec: WorldSpec, *, robot_xml: Path, path: Path | None = None) -> BuiltWorld:
     """Compile a validated world spec (and the robot model) into a BuiltWorld."""
-    try:
-        route = Route(expand_fillets(spec.route.points))
-    except ValueError as e:
-        raise WorldFileError(f"{path or spec.name}: {e}") from None
+    route = Route(expand_fillets(spec.route.points))  # a validated spec's route always builds
     terrain = generate_terrain(spec.terrain, route)
     z_min = float(terrain.heights.min()) - 0.01
     z_max = float(terrain.heights.max()) + 0.01
