@@ -10,6 +10,8 @@ from rdlnav.cli import main
 from rdlnav.world import WorldFileError, list_worlds, load_world, load_world_spec
 from tests.conftest import TINY_WORLD, write_world
 
+SQUARE = "[[-4, 4], [4, 4], [4, -4], [-4, -4], [-4, 4]]"
+
 
 def _bad(tmp_path: Path, old: str, new: str) -> Path:
     text = TINY_WORLD.format(extra_terrain="")
@@ -39,7 +41,8 @@ def _bad(tmp_path: Path, old: str, new: str) -> Path:
         ),
         (
             "seed = 1",
-            "seed = 1\npits = [" + ", ".join(["{x = 0, y = 0, radius = 1, depth = 1}"] * 501) + "]",
+            "seed = 1\npits = [" + ",\n".join(["{x = 0, y = 0, radius = 1, depth = 1}"] * 501)
+            + "]",
             "terrain.pits",
             "at most 500",
         ),
@@ -48,6 +51,39 @@ def _bad(tmp_path: Path, old: str, new: str) -> Path:
             "size = [100.0, 100.0]\nresolution = 0.02",
             "terrain",
             "heightfield cells",
+        ),
+        ("seed = 1", "seed = 1\ncolor = [nan, 0.5, 0.5]", "terrain.color[0]", "finite"),
+        (
+            "desired_offset_m",
+            "wall_color = [0.5, inf, 0.5]\ndesired_offset_m",
+            "route.wall_color[1]",
+            "finite",
+        ),
+        ("[route]", "[guideline]\ncolor = [0, 0, nan]\n[route]", "guideline.color[2]", "finite"),
+        (SQUARE, "[[-4, 0], [0, 0], [4, 0], [-4, 0]]", "route.points", "lie on one line"),
+        (
+            SQUARE,
+            "[[-4, 4], [4, 4], [4, -4], [4, 2], [-4, -4], [-4, 4]]",
+            "route.points[2]",
+            "turns straight back on itself",
+        ),
+        (
+            SQUARE,
+            "[[-4, 4], [4, 4], [4, 4], [4, -4], [-4, -4], [-4, 4]]",
+            "route.points[1]",
+            "(4, 4) is also the vertex after it",
+        ),
+        (
+            SQUARE,
+            "[[-4, 4], [4, 4], [9, -4], [-4, -4], [-4, 4]]",
+            "route.points[2]",
+            "(9, -4) lies outside the terrain, which spans x from -8 to 8 and y from -8 to 8",
+        ),
+        (
+            SQUARE,
+            "[[-4, 4], [4, 4], [4, -4], [-4, -4, 9], [-4, 4]]",
+            "route.points[3]",
+            "corner radius 9",
         ),
     ],
 )
@@ -76,11 +112,29 @@ def test_invalid_toml_is_reported(tmp_path: Path) -> None:
         load_world_spec(path)
 
 
-def test_cli_exits_2_without_traceback(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    path = _bad(tmp_path, "seed = 1", "seed = 1\nbumpiness = 3")
-    assert main(["run", "--world", str(path), "--steps", "1"]) == 2
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        ("seed = 1", "seed = 1\nbumpiness = 3", "terrain.bumpiness: unknown key"),
+        (SQUARE, "[[-4, 0], [0, 0], [4, 0], [-4, 0]]", "route.points: all the vertices lie on"),
+        (SQUARE, SQUARE.replace("4", "14"), "route.points[0]: (-14, 14) lies outside the terrain"),
+        ("seed = 1", "seed = 1\ncolor = [nan, 0, 0]", "terrain.color[0]: Input should be a finite"),
+    ],
+)
+def test_cli_exits_2_without_traceback(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture,
+    monkeypatch: pytest.MonkeyPatch,
+    old: str,
+    new: str,
+    words: str,
+) -> None:
+    path = _bad(tmp_path, old, new)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--world", str(path), "--steps", "5"]) == 2
     err = capsys.readouterr().err
-    assert "terrain.bumpiness: unknown key" in err and "Traceback" not in err
+    assert err.startswith(f"rdlnav: error: {path}: ") and words in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.toml"]
 
 
 def test_unknown_world_name_lists_known_ones(capsys: pytest.CaptureFixture) -> None:

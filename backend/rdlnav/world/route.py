@@ -12,10 +12,40 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["Route", "expand_fillets", "offset_curve"]
+__all__ = ["Route", "RouteError", "check_vertices", "expand_fillets", "offset_curve"]
 
 _ARC_STEP_M = 0.5
 _CHUNK = 8_192
+_STRAIGHT = 1e-9  # |sin| of a turn below which two segments lie on one line
+
+
+class RouteError(ValueError):
+    """Vertices that no wall can follow; `index` is the offending vertex, where there is one."""
+
+    def __init__(self, message: str, *, index: int | None = None) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+def check_vertices(points: Sequence[Sequence[float]]) -> None:
+    """Refuse a closed polyline (first vertex repeated at the end) that repeats a vertex, lies
+    on one line or turns straight back on itself: the wall and its paint have no side there."""
+    v = np.array([p[:2] for p in points[:-1]], dtype=np.float64)
+    d = np.roll(v, -1, axis=0) - v  # segment i runs from vertex i to vertex i + 1
+    length = np.hypot(d[:, 0], d[:, 1])
+    repeats = np.flatnonzero(length == 0)
+    if len(repeats):
+        i = int(repeats[0])
+        raise RouteError(f"({v[i, 0]:g}, {v[i, 1]:g}) is also the vertex after it", index=i)
+    before, after = np.roll(d, 1, axis=0), d  # the two segments meeting at each vertex
+    cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+    dot = np.einsum("ij,ij->i", before, after)
+    straight = np.abs(cross) <= _STRAIGHT * np.roll(length, 1) * length
+    if straight.all():
+        raise RouteError("all the vertices lie on one line; a route must enclose an area")
+    back = np.flatnonzero(straight & (dot < 0))
+    if len(back):
+        raise RouteError("the route turns straight back on itself here", index=int(back[0]))
 
 
 def expand_fillets(points: Sequence[Sequence[float]]) -> np.ndarray:
@@ -44,16 +74,17 @@ def _fillet(
     a, b = here - prev, nxt - here
     la, lb = float(np.hypot(*a)), float(np.hypot(*b))
     if la == 0 or lb == 0:
-        raise ValueError(f"route.points[{index}]: repeated vertex")
+        raise RouteError("repeated vertex", index=index)
     a, b = a / la, b / lb
     turn = math.atan2(a[0] * b[1] - a[1] * b[0], float(a @ b))
     if abs(turn) < 1e-6:
         return [(here[0], here[1])]
     t = r * math.tan(abs(turn) / 2)
     if t > min(la, lb) / 2 + 1e-9:
-        raise ValueError(
-            f"route.points[{index}]: corner radius {r} m needs {t:.2f} m of straight on each "
-            f"side, but the neighbouring segments are {la:.2f} m and {lb:.2f} m long"
+        raise RouteError(
+            f"corner radius {r} m needs {t:.2f} m of straight on each side, but the "
+            f"neighbouring segments are {la:.2f} m and {lb:.2f} m long",
+            index=index,
         )
     side = 1.0 if turn > 0 else -1.0
     normal = side * np.array([-a[1], a[0]])
@@ -70,13 +101,13 @@ class Route:
     def __init__(self, vertices: np.ndarray) -> None:
         v = np.asarray(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
-            raise ValueError("a route needs at least 3 vertices of (x, y)")
+            raise RouteError("a route needs at least 3 vertices of (x, y)")
         self.vertices = v
         self._a = v
         self._d = np.roll(v, -1, axis=0) - v
         self.seg_len = np.hypot(self._d[:, 0], self._d[:, 1])
         if np.any(self.seg_len <= 0):
-            raise ValueError("a route has repeated consecutive vertices")
+            raise RouteError("a route has repeated consecutive vertices")
         self.cum_s = np.concatenate([[0.0], np.cumsum(self.seg_len)])
         self.length = float(self.cum_s[-1])
         area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))

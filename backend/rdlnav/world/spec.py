@@ -13,6 +13,9 @@ from pathlib import Path
 from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+from rdlnav.world.route import Route, RouteError, check_vertices, expand_fillets
 
 __all__ = [
     "Circle",
@@ -31,11 +34,14 @@ __all__ = [
 # Sizes a sane world never exceeds; they keep a typo from asking for gigabytes of heightfield.
 MAX_TERRAIN_SIDE_M = 400.0
 MAX_TERRAIN_CELLS = 6_000_000
+MAX_ROUTE_LENGTH_M = 4_000.0
 CLOSE_TOLERANCE_M = 0.01
 
 Metres = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
+Colour = tuple[Unit, Unit, Unit]  # red, green, blue from 0 to 1
 
 
 class WorldFileError(ValueError):
@@ -44,6 +50,14 @@ class WorldFileError(ValueError):
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+_REFUSED = "world_refused"
+
+
+def _refuse(why: str, *at: int | str) -> PydanticCustomError:
+    """A validation error whose key is the validated field's, followed by `at`."""
+    return PydanticCustomError(_REFUSED, "{why}", {"why": why, "at": at})
 
 
 class Hill(_Strict):
@@ -75,7 +89,7 @@ class TerrainSpec(_Strict):
     roughness_amplitude: Annotated[float, Field(ge=0, le=1.0)] = 0.03
     roughness_scale: Annotated[float, Field(gt=0, le=20.0)] = 0.4
     smooth_band_m: Annotated[float, Field(ge=0, le=5.0)] = 0.9
-    color: tuple[float, float, float] = (0.45, 0.37, 0.27)
+    color: Colour = (0.45, 0.37, 0.27)
     hills: Annotated[list[Hill], Field(max_length=500)] = []
     holes: Annotated[list[Circle], Field(max_length=2000)] = []
     pits: Annotated[list[Circle], Field(max_length=500)] = []
@@ -109,7 +123,7 @@ class RouteSpec(_Strict):
     ]
     wall_height: Annotated[float, Field(gt=0, le=5)] = 0.6
     wall_thickness: Annotated[float, Field(gt=0, le=2)] = 0.15
-    wall_color: tuple[float, float, float] = (0.62, 0.62, 0.66)
+    wall_color: Colour = (0.62, 0.62, 0.66)
     desired_offset_m: Annotated[float, Field(gt=0, le=10)] = 0.95
 
     @field_validator("points")
@@ -126,17 +140,20 @@ class RouteSpec(_Strict):
                 f"the route does not close: the last vertex ({xn}, {yn}) is {gap:.2f} m from "
                 f"the first ({x0}, {y0}); repeat the first vertex at the end"
             )
+        try:
+            check_vertices(points)
+            length = Route(expand_fillets(points)).length
+        except RouteError as e:
+            raise _refuse(str(e), *(() if e.index is None else (e.index,))) from None
+        if length > MAX_ROUTE_LENGTH_M:
+            raise _refuse(f"the route is {length:,.0f} m long; at most {MAX_ROUTE_LENGTH_M:,.0f} m")
         return points
 
 
 class GuidelineSpec(_Strict):
     """The coloured line painted on the ground beside the wall, on the robot's side."""
 
-    color: tuple[
-        Annotated[float, Field(ge=0, le=1)],
-        Annotated[float, Field(ge=0, le=1)],
-        Annotated[float, Field(ge=0, le=1)],
-    ] = (1.0, 0.85, 0.0)
+    color: Colour = (1.0, 0.85, 0.0)
     offset_m: Annotated[float, Field(gt=0, le=5)] = 0.45
     width_m: Annotated[float, Field(gt=0, le=1)] = 0.1
 
@@ -149,7 +166,7 @@ class StartSpec(_Strict):
 
 
 class FailureSpec(_Strict):
-    """Thresholds of the failure counters (SPEC section 4); see worlds/README.md."""
+    """Thresholds of the failure counters; see worlds/README.md."""
 
     near_m: Annotated[float, Field(gt=0, le=10)] = 0.7
     far_m: Annotated[float, Field(gt=0, le=20)] = 2.4
@@ -181,6 +198,16 @@ class WorldSpec(_Strict):
             raise ValueError(
                 "guideline.offset_m must lie inside the admissible band (< failures.far_m)"
             )
+        (cx, cy), (w, h) = self.terrain.center, self.terrain.size
+        for i, (x, y, *_) in enumerate(self.route.points):
+            if abs(x - cx) > w / 2 or abs(y - cy) > h / 2:
+                raise _refuse(
+                    f"({x:g}, {y:g}) lies outside the terrain, which spans x from {cx - w / 2:g} "
+                    f"to {cx + w / 2:g} and y from {cy - h / 2:g} to {cy + h / 2:g}",
+                    "route",
+                    "points",
+                    i,
+                )
         return self
 
 
@@ -194,7 +221,8 @@ def _format_loc(loc: tuple[int | str, ...]) -> str:
 def _explain(path: Path, err: ValidationError) -> WorldFileError:
     lines = []
     for e in err.errors():
-        key = _format_loc(tuple(e["loc"]))
+        at = e.get("ctx", {}).get("at", ()) if e["type"] == _REFUSED else ()
+        key = _format_loc((*e["loc"], *at))
         msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
         lines.append(f"{path}: {key}: {msg}")
     return WorldFileError("\n".join(lines))
@@ -215,8 +243,6 @@ def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
 
 
 MAX_WORLD_FILE_BYTES = 1 << 20  # the shipped worlds are ~5 KB; anything near this is hostile
-
-
 def load_world_spec(path: Path) -> WorldSpec:
     """Read and validate one world file; raises WorldFileError naming the file and key."""
     try:
