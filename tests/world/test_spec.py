@@ -97,13 +97,35 @@ def test_bad_world_file_names_file_and_key(
     assert str(path) in message and key in message and words in message
 
 
-def test_hostile_files_are_refused_before_parsing_runs_away(tmp_path: Path) -> None:
-    deep = write_world(tmp_path, text='name = "x"\nstuff = ' + "[" * 50_000 + "]" * 50_000)
-    with pytest.raises(WorldFileError, match="nested too deeply"):
-        load_world_spec(deep)
-    huge = write_world(tmp_path, text='name = "x"\n' + "# padding\n" * 200_000)
-    with pytest.raises(WorldFileError, match="a world file is at most 1048576 bytes"):
-        load_world_spec(huge)
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ("stuff = " + "[" * 50_000 + "]" * 50_000, "line 2: 100008 characters long; at most"),
+        ("a." * 3_999 + "a = 1", "line 2: a dotted key of 4000 parts (a.a.a.a"),
+        ("x = 1\n[" + ".".join("t" * 9) + "]", "line 3: a dotted key of 9 parts (t.t.t.t.t.t."),
+        ("t = {a.'b c'.c . d.e.\"f\".g.h.i = 1}", "line 2: a dotted key of 9 parts"),
+        ('d = "www.x.x.x.x.x.x.x.x.org"', "a dotted key of 10 parts"),  # strings count as well
+        ("stuff = " + "[" * 17 + "]" * 17, "line 2: arrays or tables nested more than 16 deep"),
+        ("t = " + "{a = " * 17 + "1" + "}" * 17, "line 2: arrays or tables nested more than 16"),
+        # Brackets inside strings hide the nesting from the count; the parser's own limit holds.
+        ("stuff = " + '[ "]",\n' * 50_000 + "]\n" * 50_000, "nested too deeply"),
+        ("# padding\n" * 200_000, "a world file is at most 1048576 bytes"),
+    ],
+)
+def test_hostile_files_are_refused_before_parsing_runs_away(
+    tmp_path: Path, body: str, words: str
+) -> None:
+    path = write_world(tmp_path, text='name = "x"\n' + body)
+    with pytest.raises(WorldFileError) as err:
+        load_world_spec(path)
+    assert str(err.value).startswith(f"{path}: ") and words in str(err.value)
+
+
+def test_dots_and_brackets_within_limits_are_fine(tmp_path: Path) -> None:
+    text = TINY_WORLD.format(extra_terrain="").replace(
+        'name = "tiny"', 'name = "tiny"\ndescription = "v1.2.3 [draft] (see www.example.org)"'
+    )
+    assert load_world_spec(write_world(tmp_path, text=text)).description.startswith("v1.2.3")
 
 
 def test_invalid_toml_is_reported(tmp_path: Path) -> None:

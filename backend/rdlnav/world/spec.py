@@ -8,6 +8,7 @@ with an error that names the file and the key.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated
@@ -243,6 +244,50 @@ def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
 
 
 MAX_WORLD_FILE_BYTES = 1 << 20  # the shipped worlds are ~5 KB; anything near this is hostile
+# Python's TOML parser keeps every prefix of a dotted key, so one key of n parts costs memory
+# in n squared (a 200 KB line `a.a.a...` takes 20 GB). A world's keys have two or three parts.
+MAX_KEY_PARTS = 8
+MAX_NESTING = 16
+MAX_LINE_CHARS = 10_000
+_BARE = r"A-Za-z0-9_\-"
+_KEY_PART = rf"""(?:[{_BARE}]++|"(?:[^"\\\n]|\\.)*+"|'[^'\n]*+')"""
+# A run of dotted key parts, searched everywhere (strings and comments too), so that no key
+# can hide from it; a chain starts only where a key part may start, which keeps it linear.
+_LONG_KEY = re.compile(
+    rf"(?<![{_BARE}\\]){_KEY_PART}(?:[ \t]*+\.[ \t]*+{_KEY_PART}){{{MAX_KEY_PARTS},}}"
+)
+_BRACKET = re.compile(r"[\[\]{}]")
+
+
+def _line_of(text: str, pos: int) -> int:
+    return text.count("\n", 0, pos) + 1
+
+
+def _check_text(path: Path, text: str) -> None:
+    """Refuse text whose shape would make the TOML parser run away, naming the line."""
+    lines = text.split("\n")
+    longest = max(range(len(lines)), key=lambda i: len(lines[i]))
+    if len(lines[longest]) > MAX_LINE_CHARS:
+        raise WorldFileError(
+            f"{path}: line {longest + 1}: {len(lines[longest])} characters long; at most "
+            f"{MAX_LINE_CHARS} to a line (break long arrays over several lines)"
+        )
+    if key := _LONG_KEY.search(text):
+        parts, shown = len(re.findall(_KEY_PART, key[0])), key[0][:40]
+        raise WorldFileError(
+            f"{path}: line {_line_of(text, key.start())}: a dotted key of {parts} parts "
+            f"({shown}{'...' if shown != key[0] else ''}); a key has at most {MAX_KEY_PARTS}"
+        )
+    depth = 0
+    for bracket in _BRACKET.finditer(text):  # strings and comments count too, as above
+        depth = depth + 1 if bracket[0] in "[{" else max(depth - 1, 0)
+        if depth > MAX_NESTING:
+            raise WorldFileError(
+                f"{path}: line {_line_of(text, bracket.start())}: arrays or tables nested "
+                f"more than {MAX_NESTING} deep"
+            )
+
+
 def load_world_spec(path: Path) -> WorldSpec:
     """Read and validate one world file; raises WorldFileError naming the file and key."""
     try:
@@ -251,7 +296,9 @@ def load_world_spec(path: Path) -> WorldSpec:
             raise WorldFileError(
                 f"{path}: {size} bytes; a world file is at most {MAX_WORLD_FILE_BYTES} bytes"
             )
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        _check_text(path, text)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise WorldFileError(f"{path}: not valid TOML: {e}") from None
     except RecursionError:
