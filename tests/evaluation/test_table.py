@@ -30,7 +30,7 @@ def test_table_one_and_the_claim_check() -> None:
     assert check_claim(table)["holds"] is True
     md = markdown_table(table)
     assert "| Falling and losing balance | 12.0 ± 1.0 | 13 | 2.0 ± 1.0 | 1.6 |" in md
-    # Overlapping spreads: the margin is no longer beyond the run-to-run spread.
+    # Overlapping spreads: the margin is not beyond the run-to-run spread.
     close = table_one(
         {
             "sdl": _runs([4, 1, 7], [0, 0, 0]),

@@ -68,9 +68,9 @@ def _intro(doc: Mapping[str, Any]) -> list[str]:
         markdown_table(doc["table"]),
         "",
         "The paper reports falls and too-near-to-wall only; lost trajectory, no visible "
-        "trajectory and too far from wall are this simulator's other counters (SPEC section "
-        "4). Falls and lost trajectories count once per event (the supervisor then puts the "
-        "robot back on the route); the other rows count control steps.",
+        "trajectory and too far from wall are this simulator's other counters. Falls and lost "
+        "trajectories count once per event (the supervisor then puts the robot back on the "
+        "route); the other rows count control steps.",
         "",
         "## The claim",
         "",
