@@ -100,40 +100,14 @@ def reproduce(
     log: Log = _stderr,
 ) -> dict[str, Any]:
     """Run the experiment into `out`; returns results.json's content."""
-    from rdlnav.world import load_world_spec, resolve_world_path
-
-    if out.exists() and any(out.iterdir()):
-        raise FileExistsError(f"{out} is not empty; pass a new or empty folder with --out")
-    out.mkdir(parents=True, exist_ok=True)
-    test_path = resolve_world_path(cfg.test_world, worlds_dir).resolve()
-    test_spec = load_world_spec(test_path)
-    resolve_world_path(cfg.train_world, worlds_dir)  # fail before an hour of work, not after
+    test_path, test_spec = _prepare(cfg, out, worlds_dir)
     db, models_dir = out / "data.db", out / "models"
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     with _timed(timings, "data"):
-        log(f"data: {cfg.demo_frames} noisy-expert and {cfg.random_frames} random frames")
-        data = collect(
-            cfg.train_world,
-            db,
-            worlds_dir=worlds_dir,
-            demo_frames=cfg.demo_frames,
-            random_frames=cfg.random_frames,
-            episode_steps=cfg.episode_steps,
-            noise=cfg.noise,
-        )
+        data = _collect(cfg, db, worlds_dir, log)
     with _timed(timings, "train"):
-        log(f"train: {len(cfg.controllers)} controllers x {len(cfg.seeds)} seeds")
-        models = train_all(
-            cfg.controllers,
-            cfg.seeds,
-            db=db,
-            models_dir=models_dir,
-            epochs=cfg.epochs,
-            autoencoder_epochs=cfg.autoencoder_epochs,
-            workers=cfg.workers,
-            log=log,
-        )
+        models = _train(cfg, db, models_dir, log)
     with _timed(timings, "eval"):
         by_controller = _evaluate(cfg, models, test_path, test_spec.name, log)
     with _timed(timings, "report"):
@@ -147,6 +121,46 @@ def reproduce(
     (out / "REPORT.md").write_text(render_report(doc, test_spec))
     log(f"done in {timings['total']:.0f} s: {out / 'REPORT.md'}")
     return doc
+
+
+def _prepare(cfg: ReproduceCfg, out: Path, worlds_dir: Path) -> tuple[Path, WorldSpec]:
+    """A new output folder, and the Test world's file and layout; both worlds must exist."""
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"{out} is not empty; pass a new or empty folder with --out")
+    out.mkdir(parents=True, exist_ok=True)
+    test_path = resolve_world_path(cfg.test_world, worlds_dir).resolve()
+    test_spec = load_world_spec(test_path)
+    resolve_world_path(cfg.train_world, worlds_dir)  # fail before an hour of work, not after
+    return test_path, test_spec
+
+
+def _collect(cfg: ReproduceCfg, db: Path, worlds_dir: Path, log: Log) -> dict[str, int]:
+    log(f"data: {cfg.demo_frames} noisy-expert and {cfg.random_frames} random frames")
+    return collect(
+        cfg.train_world,
+        db,
+        worlds_dir=worlds_dir,
+        demo_frames=cfg.demo_frames,
+        random_frames=cfg.random_frames,
+        episode_steps=cfg.episode_steps,
+        noise=cfg.noise,
+    )
+
+
+def _train(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[dict[str, Any]]:
+    log(f"train: {len(cfg.controllers)} controllers x {len(cfg.seeds)} seeds")
+    return train_all(
+        cfg.controllers,
+        cfg.seeds,
+        db=db,
+        models_dir=models_dir,
+        epochs=cfg.epochs,
+        autoencoder_epochs=cfg.autoencoder_epochs,
+        workers=cfg.workers,
+        log=log,
+    )
 
 
 def _specs(
