@@ -104,6 +104,7 @@ class LocalExecutor:
         self._thread = threading.Thread(target=self._watch, name="rdlnav-jobs", daemon=True)
 
     def start(self) -> None:
+        """Start watching the workers."""
         self._thread.start()
 
     def stop(self) -> None:

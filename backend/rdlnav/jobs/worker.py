@@ -55,6 +55,7 @@ class _Reporter:
             s.commit()
 
     def should_stop(self) -> bool:
+        """Whether the user asked the job to stop (the job row is read at most every 0.5 s)."""
         now = time.monotonic()
         if now - self.last_cancel_check > 0.5:
             self.last_cancel_check = now
