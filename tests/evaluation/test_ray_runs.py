@@ -34,6 +34,6 @@ def test_ray_evaluation_equals_the_local_one(
     assert os.getpid() not in pids
     strip = ("wall_s", "pid")
     assert [{k: v for k, v in r.items() if k not in strip} for r in remote.runs] == [
-        {k: v for k, v in r.items() if k not in strip} for r in local["runs"]
+        {k: v for k, v in r.items() if k not in strip} for r in local.runs
     ]
     assert remote.mean == local.mean
