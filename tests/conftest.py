@@ -15,6 +15,7 @@ import pytest
 
 import rdlnav  # noqa: F401  (chooses the GL backend before mujoco is imported)
 from rdlnav._net import free_port
+from tests.clients import app_cfg
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
@@ -148,11 +149,11 @@ def app_client(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
     (each test twice: on SQLite and on PostgreSQL)."""
     from fastapi.testclient import TestClient
 
-    from rdlnav.api import AppCfg, create_app
+    from rdlnav.api import create_app
 
     world = write_world(tmp_path)
     record_demos(db_url, world)
-    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
+    app = create_app(app_cfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
         yield c
 

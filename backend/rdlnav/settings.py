@@ -24,6 +24,9 @@ class Settings(BaseSettings):
     database_url: str | None = None
     # Required to serve on anything but loopback; then every request must carry it.
     token: str | None = None
+    # Host names (comma-separated) the server answers to besides loopback ones, e.g. the name
+    # of the machine when serving on 0.0.0.0; "*" answers to any (a token still guards it).
+    allowed_hosts: str = ""
     # A Ray cluster (host:port of its head, or "auto") for evaluation runs; unset: local processes.
     ray_address: str | None = None
 
@@ -31,6 +34,11 @@ class Settings(BaseSettings):
     def default_db_path(self) -> Path:
         """The SQLite file used when neither --db nor RDLNAV_DATABASE_URL is given."""
         return self.datasets_dir / "rdlnav.db"
+
+    @property
+    def allowed_host_names(self) -> tuple[str, ...]:
+        """RDLNAV_ALLOWED_HOSTS as a tuple of names."""
+        return tuple(h.strip() for h in self.allowed_hosts.split(",") if h.strip())
 
     @property
     def evaluations_dir(self) -> Path:

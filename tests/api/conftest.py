@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from rdlnav.api import AppCfg, create_app
+from rdlnav.api import create_app
+from tests.clients import app_cfg
 from tests.conftest import record_demos, write_world
 
 
@@ -17,7 +18,7 @@ from tests.conftest import record_demos, write_world
 def client(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
     """Every test using it runs twice: on a SQLite file and on PostgreSQL."""
     world = write_world(tmp_path)
-    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
+    app = create_app(app_cfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
         c.app_state = app.state  # type: ignore[attr-defined]
         yield c
@@ -28,7 +29,7 @@ def lab(tmp_path: Path, db_url: str) -> Iterator[tuple[TestClient, str]]:
     """The app with record_demos' three episodes (ids 1 to 3), and its database URL."""
     world = write_world(tmp_path)
     record_demos(db_url, world)
-    app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
+    app = create_app(app_cfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
     with TestClient(app) as c:
         yield c, db_url
 

@@ -11,8 +11,9 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.testclient import WebSocketDenialResponse
 
-from rdlnav.api import AppCfg, create_app
+from rdlnav.api import create_app
 from rdlnav.api.auth import COOKIE, session_value
+from tests.clients import app_cfg
 from tests.conftest import write_world
 
 TOKEN = "correct-horse-battery-staple"
@@ -22,7 +23,7 @@ BEARER = {"Authorization": f"Bearer {TOKEN}"}
 @pytest.fixture
 def gated(tmp_path: Path, db_url: str) -> Iterator[TestClient]:
     world = write_world(tmp_path)
-    cfg = AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m", token=TOKEN)
+    cfg = app_cfg(world=str(world), db=db_url, models_dir=tmp_path / "m", token=TOKEN)
     with TestClient(create_app(cfg)) as c:
         yield c
 
@@ -111,7 +112,7 @@ def test_request_bodies_are_size_limited(gated: TestClient) -> None:
         for _ in range(40):
             yield b"x" * 65536
 
-    r = gated.post("/api/jobs", content=chunks(), headers=BEARER)
+    r = gated.post("/api/jobs", content=chunks(), headers=BEARER | {"Content-Type": "application/json"})
     assert r.status_code == 413
     assert gated.get("/api/health", headers=BEARER).json()["simulation"] is True
 

@@ -57,9 +57,13 @@ def test_scripts_without_origin_pass_with_json() -> None:
 @pytest.mark.parametrize("kind", ["text/plain", "application/x-www-form-urlencoded", None])
 def test_a_write_that_is_not_json_is_415(kind: str | None) -> None:
     headers = {"content-type": kind} if kind else {}
-    r = _client().post("/api/recording/start", headers=headers, content=b"x" if kind else None)
-    assert r.status_code == 415
-    assert "application/json" in r.json()["detail"]
+    for body in (b"x", b""):
+        r = _client().post("/api/recording/start", headers=headers, content=body)
+        if kind is None and not body:
+            assert r.status_code == 200, "curl -X POST: no body, no type, no Origin"
+        else:
+            assert r.status_code == 415
+            assert "application/json" in r.json()["detail"]
 
 
 def test_a_foreign_origin_can_neither_write_nor_read() -> None:

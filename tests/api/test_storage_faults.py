@@ -29,8 +29,9 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import Engine, event, text
 
-from rdlnav.api import AppCfg, create_app
+from rdlnav.api import create_app
 from tests.api.conftest import wait_for
+from tests.clients import app_cfg
 from tests.conftest import write_world
 
 
@@ -136,7 +137,7 @@ def storage(request: pytest.FixtureRequest) -> Iterator[Storage]:
 @pytest.fixture
 def app(tmp_path: Path, storage: Storage) -> Iterator[tuple[TestClient, Engine]]:
     world = write_world(tmp_path)
-    application = create_app(AppCfg(world=str(world), db=storage.url, models_dir=tmp_path / "m"))
+    application = create_app(app_cfg(world=str(world), db=storage.url, models_dir=tmp_path / "m"))
     with TestClient(application) as client:
         client.post("/api/drive", json={"driver": "expert"})
         yield client, application.state.engine
@@ -209,7 +210,8 @@ def test_a_read_only_database_refuses_writes_with_a_clear_error(
     with client.websocket_connect("/ws") as ws:  # the page records through its WebSocket
         assert ws.receive_json()["type"] == "hello"
         ws.send_json({"type": "action", "action": "record"})
-        reply = next(m for m in iter(ws.receive_json, None) if m["type"] != "state")
+        # The reply to an action is "ok" or "error"; states and camera frames may come first.
+        reply = next(m for m in iter(ws.receive_json, None) if m["type"] in ("ok", "error"))
         assert reply["type"] == "error" and "refused a write" in reply["error"], reply
         ws.send_json({"type": "ping"})
         assert any(m["type"] == "pong" for m in (ws.receive_json() for _ in range(20))), (

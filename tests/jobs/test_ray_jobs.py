@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from rdlnav.api import AppCfg, create_app
+from rdlnav.api import create_app
 from rdlnav.settings import get_settings
+from tests.clients import app_cfg
 from tests.conftest import record_demos, wait_job, write_world
 
 
@@ -27,7 +28,7 @@ def ray_client(
     monkeypatch.setenv("RDLNAV_RAY_ADDRESS", ray_head)
     get_settings.cache_clear()
     try:
-        app = create_app(AppCfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
+        app = create_app(app_cfg(world=str(world), db=db_url, models_dir=tmp_path / "m"))
         with TestClient(app) as client:
             yield client
     finally:

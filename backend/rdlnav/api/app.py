@@ -32,6 +32,7 @@ from rdlnav.api.routes import (
     models,
     worlds,
 )
+from rdlnav.api.security import SameOriginGuard
 from rdlnav.api.ws import ClientHub
 from rdlnav.data import (
     StorageError,
@@ -63,6 +64,8 @@ class AppCfg:
     models_dir: Path | None = None
     live: LiveCfg | None = None
     token: str | None = None  # with a token, every route and WebSocket requires it (auth.py)
+    # Host names the server answers to besides loopback ones ("*": any); see security.py.
+    allowed_hosts: tuple[str, ...] = ()
 
 
 def create_app(cfg: AppCfg) -> FastAPI:
@@ -83,8 +86,10 @@ def create_app(cfg: AppCfg) -> FastAPI:
         description="Drive, record, label, train and evaluate the RDL off-road navigator.",
     )
     app.add_middleware(BodyLimit)
-    if cfg.token:  # added last, so it runs first: nothing unauthenticated is even read
+    if cfg.token:  # added late, so it runs early: nothing unauthenticated is even read
         app.add_middleware(TokenGate, token=cfg.token)
+    # Added last, so it runs first: a foreign page or host is refused before anything else.
+    app.add_middleware(SameOriginGuard, allowed_hosts=cfg.allowed_hosts)
     for resource in _ROUTERS:
         app.include_router(resource.router)
     app.include_router(viser_proxy.router)

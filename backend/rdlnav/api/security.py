@@ -9,8 +9,10 @@ guard is plain ASGI middleware in front of the whole app (pages, API, /ws, /vise
 - a request or WebSocket handshake whose `Origin` is not the server's own, with 403;
 - a request the browser marks `Sec-Fetch-Site: cross-site` or `same-site` (another port of the
   same host is same-site), unless it is a plain top-level navigation (a link to the app), 403;
-- a state-changing API request (POST, PUT, PATCH, DELETE under /api/) that is not
-  `application/json`, with 415: a cross-site HTML form or a `no-cors` fetch cannot send JSON.
+- a state-changing API request (POST, PUT, PATCH, DELETE under /api/) with a body that is
+  not `application/json`, with 415: a cross-site HTML form or a `no-cors` fetch cannot send
+  JSON. A write with no body and no `Content-Type` (`curl -X POST`) passes this rule: a browser
+  sends one only with an `Origin`, which the rule above checks.
 
 Clients that are not browsers (curl, scripts, the test client) send no `Origin` or
 `Sec-Fetch-*`, so they pass on the `Host` and content-type rules alone.
@@ -108,7 +110,10 @@ class SameOriginGuard:
             and scope["path"].startswith("/api/")
         ):
             kind = headers.get("content-type", "").split(";")[0].strip().lower()
-            if kind != "application/json":
+            bodiless = headers.get("content-length", "0") == "0" and (
+                "transfer-encoding" not in headers
+            )
+            if kind != "application/json" and not (bodiless and not kind):
                 return 415, f"{scope['method']} {scope['path']} takes application/json" + (
                     f", not {kind}" if kind else " (no Content-Type was sent)"
                 )

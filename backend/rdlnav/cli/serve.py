@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
+from typing import TYPE_CHECKING
 
 from rdlnav.cli.args import add_db, add_world, database, fail
+
+if TYPE_CHECKING:
+    from rdlnav.settings import Settings
 
 __all__ = ["register"]
 
@@ -35,6 +39,17 @@ def _is_loopback(host: str) -> bool:
         return False
 
 
+def _allowed_hosts(host: str, settings: Settings) -> tuple[str, ...]:
+    """The host names besides loopback that browsers may use: the configured ones, the one
+    served on, and on every interface with a token (which guards it) any name."""
+    names = settings.allowed_host_names
+    if names:
+        return names
+    if host in ("0.0.0.0", "::"):
+        return ("*",)
+    return () if _is_loopback(host) else (host,)
+
+
 def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -51,7 +66,13 @@ def _serve(args: argparse.Namespace) -> int:
     load_world_spec(resolve_world_path(args.world, settings.worlds_dir))  # fail fast, exit 2
     db = database(args)
     app = create_app(
-        AppCfg(world=args.world, db=db, viser_port=args.viser_port, token=settings.token or None)
+        AppCfg(
+            world=args.world,
+            db=db,
+            viser_port=args.viser_port,
+            token=settings.token or None,
+            allowed_hosts=_allowed_hosts(args.host, settings),
+        )
     )
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)

@@ -6,12 +6,13 @@ from pathlib import Path
 
 from fastapi.testclient import TestClient
 
-from rdlnav.api import AppCfg, create_app
+from rdlnav.api import create_app
 from rdlnav.learning.kinds import KINDS, PAPER_KINDS
+from tests.clients import app_cfg
 
 
 def test_kinds_follow_the_table(tmp_path: Path) -> None:
-    client = TestClient(create_app(AppCfg(world="tiny", db=tmp_path / "x.db")))  # no lifespan
+    client = TestClient(create_app(app_cfg(world="tiny", db=tmp_path / "x.db")))  # no lifespan
     kinds = client.get("/api/kinds").json()
     assert [k["kind"] for k in kinds] == list(KINDS)
     assert [k["kind"] for k in kinds if k["paper"]] == list(PAPER_KINDS)
