@@ -112,7 +112,8 @@ def test_request_bodies_are_size_limited(gated: TestClient) -> None:
         for _ in range(40):
             yield b"x" * 65536
 
-    r = gated.post("/api/jobs", content=chunks(), headers=BEARER | {"Content-Type": "application/json"})
+    json_type = {"Content-Type": "application/json"}
+    r = gated.post("/api/jobs", content=chunks(), headers=BEARER | json_type)
     assert r.status_code == 413
     assert gated.get("/api/health", headers=BEARER).json()["simulation"] is True
 
