@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # The Compose Specification's JSON schema, as Debian's docker-compose ships it (no engine needed).
-COMPOSE_SPEC := /usr/lib/python3/dist-packages/compose/config/compose_spec.json
+COMPOSE_SCHEMA := /usr/lib/python3/dist-packages/compose/config/compose_spec.json
 
 .PHONY: install run test lint bench system-deps
 
@@ -27,7 +27,7 @@ system-deps:
 	ldconfig -p | grep -q 'libEGL.so.1' || missing="$$missing libegl1 libgl1-mesa-dri libgles2"; \
 	test -x /usr/bin/chromium || missing="$$missing chromium"; \
 	ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1 || missing="$$missing postgresql"; \
-	test -f $(COMPOSE_SPEC) || missing="$$missing docker-compose"; \
+	test -f $(COMPOSE_SCHEMA) || missing="$$missing docker-compose"; \
 	if [ -n "$$missing" ]; then apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; fi
 

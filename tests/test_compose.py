@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-SPEC = Path("/usr/lib/python3/dist-packages/compose/config/compose_spec.json")
+COMPOSE_SCHEMA = Path("/usr/lib/python3/dist-packages/compose/config/compose_spec.json")
 SECRETS = {"RDLNAV_TOKEN": "t", "POSTGRES_PASSWORD": "p", "RAY_TOKEN": "r"}
 
 
@@ -28,9 +28,9 @@ def _compose() -> dict:
 def test_file_is_valid_against_the_compose_specification() -> None:
     import json
 
-    if not SPEC.is_file():
-        pytest.fail(f"{SPEC} missing: `make test` installs Debian's docker-compose")
-    schema = json.loads(SPEC.read_text())
+    if not COMPOSE_SCHEMA.is_file():
+        pytest.fail(f"{COMPOSE_SCHEMA} missing: `make test` installs Debian's docker-compose")
+    schema = json.loads(COMPOSE_SCHEMA.read_text())
     jsonschema.Draft7Validator(schema).validate(_compose())  # raises, naming the bad key
     exe = shutil.which("docker-compose")
     assert exe, "docker-compose is installed with the schema"

@@ -1,5 +1,5 @@
 <!--
-  A Pioneer 3-AT-like skid-steer robot (SPEC section 2): 0.508 x 0.497 x 0.277 m overall, 12 kg,
+  A Pioneer 3-AT-like skid-steer robot: 0.508 x 0.497 x 0.277 m overall, 12 kg,
   four driven wheels of 0.215 m diameter, a Kinect-like RGB-D camera on a short mast and an IMU.
 
   The world builder merges this file into every world: its <default>, <worldbody>, <actuator> and

@@ -1,4 +1,4 @@
-"""Perception: depth grid, guideline detection and expert features (SPEC section 3)."""
+"""Perception: depth grid, guideline detection and expert features."""
 
 from rdlnav.perception.features import (
     FEATURE_NAMES,

@@ -1,4 +1,4 @@
-"""The paper's five failure counters (SPEC section 4), as per-step flags and run totals.
+"""The paper's five failure counters, as per-step flags and run totals.
 
 Thresholds come from the world file's [failures] table (defaults in world/spec.py):
 - no_visible_trajectory: the guideline is found nowhere in the colour image.
