@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 from starlette.testclient import WebSocketDenialResponse
 
 from rdlnav.api import create_app
-from rdlnav.api.auth import COOKIE, session_value
+from rdlnav.api.auth import COOKIE, safe_next, session_value
 from tests.clients import app_cfg
 from tests.conftest import write_world
 
@@ -121,5 +121,45 @@ def test_request_bodies_are_size_limited(gated: TestClient) -> None:
 def test_the_login_page_escapes_where_it_sends_the_browser(gated: TestClient) -> None:
     form = gated.get('/login?next=/eval"><script>alert(1)</script>')
     assert form.status_code == 200 and "<script>" not in form.text
-    assert 'value="/eval&quot;&gt;&lt;script&gt;' in form.text
+    assert 'value="/eval%22%3E%3Cscript%3Ealert(1)%3C/script%3E"' in form.text
+    form = gated.get("/login", params={"next": "/eval?a=1&b='x'"})
+    assert 'value="/eval?a=1&amp;b=&#x27;x&#x27;"' in form.text
     assert gated.get("/login?next=//evil.example").text.count('value="/"') == 1
+
+
+# Browsers read a backslash as a slash and drop tabs and newlines: all these leave the server.
+FOREIGN_TARGETS = [
+    "//evil.example",
+    "///evil.example",
+    "/\\evil.example/",
+    "/\\/evil.example",
+    "/\t/evil.example",
+    "/\n/evil.example",
+    "/\r\n/evil.example",
+    "/\r\nSet-Cookie: x=1",
+    "/\x00/evil.example",
+    "/eval\x7f",
+    "http://evil.example/",
+    "evil.example",
+    "javascript:alert(1)",
+    "",
+]
+
+
+@pytest.mark.parametrize("target", FOREIGN_TARGETS)
+def test_a_target_a_browser_resolves_elsewhere_becomes_the_home_page(target: str) -> None:
+    assert safe_next(target) == "/"
+
+
+def test_a_target_on_this_server_is_kept() -> None:
+    assert safe_next("/eval?x=1&y=/a#top") == "/eval?x=1&y=/a#top"
+    assert safe_next("/label/%2F%2Fx") == "/label/%2F%2Fx"
+    assert safe_next('/a b"<\u00e9>') == "/a%20b%22%3C%C3%A9%3E"
+
+
+def test_after_login_the_browser_never_leaves_this_server(gated: TestClient) -> None:
+    for target in FOREIGN_TARGETS:
+        ok = gated.post("/login", data={"token": TOKEN, "next": target}, follow_redirects=False)
+        assert (ok.status_code, ok.headers["location"]) == (303, "/"), repr(target)
+        form = gated.get("/login", params={"next": target})
+        assert form.text.count('value="/"') == 1, repr(target)

@@ -13,18 +13,21 @@ import hashlib
 import hmac
 import html
 import json
+import re
 from functools import lru_cache
 from http.cookies import SimpleCookie
 from string import Template
 from typing import Any
-from urllib.parse import parse_qs, quote
+from urllib.parse import parse_qs, quote, urlsplit
 
 from rdlnav.settings import PROJECT_ROOT
 
-__all__ = ["COOKIE", "TokenGate", "login_page", "session_value"]
+__all__ = ["COOKIE", "TokenGate", "login_page", "safe_next", "session_value"]
 
 COOKIE = "rdlnav_session"
 _MAX_FORM = 4096  # the login form is one short field
+_UNSAFE_IN_NEXT = re.compile(r"[\\\x00-\x1f\x7f-\x9f]")  # a backslash or a control character
+_PLAIN_URL_CHARS = "/?#[]@!$&'()*+,;=:%~"  # kept as they are in a redirect target
 ASGIApp = Any
 
 
@@ -37,9 +40,21 @@ def _headers(scope: dict[str, Any]) -> dict[str, str]:
     return {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers", [])}
 
 
-def _safe_next(target: str) -> str:
-    # Only paths on this server: no scheme, no host, no protocol-relative "//".
-    return target if target.startswith("/") and not target.startswith("//") else "/"
+def safe_next(target: str) -> str:
+    r"""`target` if a browser would resolve it to a path on this server, else "/".
+
+    Browsers drop tabs and newlines from a URL and read a backslash as a slash, so `/\host`
+    and `/\t/host` are as foreign as `//host`: a target with a backslash or any control
+    character is refused outright, and what is left must be a path (no scheme, no host, no
+    leading `//`). The path is percent-encoded where it is not plain ASCII, so that it is
+    always a valid header value.
+    """
+    if not target.startswith("/") or target.startswith("//") or _UNSAFE_IN_NEXT.search(target):
+        return "/"
+    parts = urlsplit(target)
+    if parts.scheme or parts.netloc:
+        return "/"
+    return quote(target, safe=_PLAIN_URL_CHARS)
 
 
 _LOGIN_PAGE = PROJECT_ROOT / "frontend" / "login.html"  # a string.Template: $next, $error
@@ -140,7 +155,7 @@ class TokenGate:
             return
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         if scope["method"] != "POST":
-            page = login_page(next_path=_safe_next(query.get("next", ["/"])[0]))
+            page = login_page(next_path=safe_next(query.get("next", ["/"])[0]))
             await _respond(send, 200, page, [(b"content-type", b"text/html; charset=utf-8")])
             return
         body = b""
@@ -154,7 +169,7 @@ class TokenGate:
                 break
         form = parse_qs(body.decode("utf-8", "replace"))
         given = form.get("token", [""])[0]
-        target = _safe_next(form.get("next", ["/"])[0])
+        target = safe_next(form.get("next", ["/"])[0])
         if hmac.compare_digest(given.encode(), self.token.encode()):
             cookie = f"{COOKIE}={self.session}; Path=/; HttpOnly; SameSite=Strict".encode()
             await _respond(
