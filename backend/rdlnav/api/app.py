@@ -5,13 +5,17 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import math
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import viser
 from fastapi import FastAPI, Request, WebSocket
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import DBAPIError, OperationalError
@@ -94,6 +98,7 @@ def create_app(cfg: AppCfg) -> FastAPI:
         app.include_router(resource.router)
     app.include_router(viser_proxy.router)
     app.add_exception_handler(DBAPIError, _database_error)  # type: ignore[arg-type]
+    app.add_exception_handler(RequestValidationError, _invalid_request)  # type: ignore[arg-type]
     app.add_api_websocket_route("/ws", _teleop)
     for path, page in _PAGES.items():
         app.add_api_route(path, _page(page), include_in_schema=False)
@@ -152,6 +157,31 @@ async def _database_error(request: Request, exc: DBAPIError) -> JSONResponse:
         log.error("%s %s: %s", request.method, request.url.path, detail)
         return JSONResponse({"detail": detail}, status_code=503)
     raise exc
+
+
+async def _invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
+    """422 naming each invalid field and the value it got, a NaN or infinite one as a string
+    ("NaN", "Infinity"), since JSON has no such numbers."""
+    return JSONResponse({"detail": _finite(jsonable_encoder(exc.errors()))}, status_code=422)
+
+
+_NON_FINITE = {math.inf: "Infinity", -math.inf: "-Infinity"}
+
+
+def _finite(tree: Any) -> Any:
+    """`tree` (plain JSON values, changed in place) with every NaN or infinite number written
+    as a string. Walks without recursion: an input may nest as deep as the JSON parser goes."""
+    root = [tree]
+    todo: list[dict[Any, Any] | list[Any]] = [root]
+    while todo:
+        node = todo.pop()
+        for k in list(node) if isinstance(node, dict) else range(len(node)):
+            v = node[k]
+            if isinstance(v, dict | list):
+                todo.append(v)
+            elif isinstance(v, float) and not math.isfinite(v):
+                node[k] = _NON_FINITE.get(v, "NaN")
+    return root[0]
 
 
 async def _teleop(ws: WebSocket) -> None:

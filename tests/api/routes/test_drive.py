@@ -11,6 +11,8 @@ from rdlnav.data import Frame
 from rdlnav.sim import FAILURE_KEYS
 from tests.api.conftest import wait_for
 
+_JSON = {"Content-Type": "application/json"}
+
 
 def test_state(client: TestClient) -> None:
     s = client.get("/api/state").json()
@@ -53,6 +55,15 @@ def test_bad_bodies_get_422_naming_the_field(client: TestClient) -> None:
     r = client.post("/api/control", json={"action": "fly"})
     assert r.status_code == 422 and "action" in r.text
     assert client.post("/api/recording/stop").status_code == 409
+    # Python's JSON parser takes NaN and Infinity, JSON has no word for them: the 422 still
+    # names the field, and the value it got as a string.
+    for word in ("NaN", "Infinity", "-Infinity"):
+        r = client.post("/api/drive", content=f'{{"driver": {word}}}', headers=_JSON)
+        assert r.status_code == 422, r.text
+        assert r.json()["detail"][0]["loc"] == ["body", "driver"]
+        assert r.json()["detail"][0]["input"] == word
+    r = client.post("/api/recording/start", content='{"tags": [1e999]}', headers=_JSON)
+    assert r.status_code == 422 and r.json()["detail"][0]["input"] == "Infinity", r.text
     # and the loop is unharmed
     t0 = client.get("/api/state").json()["t"]
     client.post("/api/control", json={"action": "start"})

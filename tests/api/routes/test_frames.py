@@ -30,6 +30,9 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, str], tmp_path: Path) ->
     assert len(g["grid"]) == 96 and g["reconstruction"] is None
     assert len(g["guide_cells"]) == 6 and len(g["guide_cells"][0]) == 8
     assert client.get("/api/episodes/1/grid/999").status_code == 404
+    for index in (2**31, 2**63):  # beyond the INTEGER and BIGINT columns: never a query
+        r = client.get(f"/api/episodes/1/grid/{index}")
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["path", "index"], r.text
     train(
         TrainCfg(controller="sdl", autoencoder=AutoencoderCfg(epochs=2)),
         engine=make_engine(db),

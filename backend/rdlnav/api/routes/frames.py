@@ -56,7 +56,9 @@ def frame_image(
 
 
 @router.get("/{episode_id}/grid/{index}")
-def frame_grid(episode_id: RowId, index: int, db: DbDep, models_dir: ModelsDirDep) -> GridPreview:
+def frame_grid(
+    episode_id: RowId, index: FrameIndex, db: DbDep, models_dir: ModelsDirDep
+) -> GridPreview:
     """The frame's 96-value depth grid, and its reconstruction by the newest autoencoder."""
     get_episode(db, episode_id)
     found = queries.frame_grid(session=db, episode_id=episode_id, index=index)
