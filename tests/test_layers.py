@@ -20,7 +20,7 @@ LAYERS: list[set[str]] = [
     {"sim"},
     {"control", "data"},
     {"learning", "collect"},
-    {"evaluation", "live"},
+    {"evaluation", "live", "gym"},
     {"jobs", "viewer"},
     {"bench", "api"},
     {"cli"},
