@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 
 from fastapi.testclient import TestClient
 
@@ -32,6 +33,34 @@ def test_malformed_messages_get_errors_and_the_connection_stays(client: TestClie
         ws.send_json({"type": "ping", "t": 5})
         assert _next(ws, "pong")["t"] == 5
     assert client.get("/api/health").json()["simulation"] is True
+
+
+def _strict(text: str) -> dict:
+    """A message parsed as JSON proper: NaN and Infinity are not JSON."""
+
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"the server sent {constant}, which is not JSON: {text[:80]}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def _reply(receive_text: Callable[[], str], kinds: tuple[str, ...] = ("pong", "error")) -> dict:
+    while True:
+        msg = _strict(receive_text())
+        if msg["type"] in kinds:
+            return msg
+
+
+def test_numbers_that_are_not_finite_are_refused_by_name(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as ws:
+        _next(ws, "hello")
+        for t in ("NaN", "Infinity", "-Infinity", "1e999", "1" * 400, '"nan"'):
+            ws.send_text('{"type": "ping", "t": ' + t + "}")
+            error = _reply(ws.receive_text)
+            assert error["type"] == "error", (t, error)
+            assert "ping.t: Input should be a finite number" in error["error"]
+        ws.send_text('{"type": "ping", "t": 2.5}')
+        assert _reply(ws.receive_text) == {"type": "pong", "t": 2.5}
 
 
 def test_one_seat_watchers_cannot_drive_and_seat_hands_over(client: TestClient) -> None:

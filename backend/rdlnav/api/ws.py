@@ -42,7 +42,8 @@ MAX_MESSAGE_BYTES = 16_384
 
 
 class _Msg(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # NaN and infinity are not JSON: a number the server would echo must be finite.
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class KeyMsg(_Msg):
