@@ -63,6 +63,18 @@ def test_numbers_that_are_not_finite_are_refused_by_name(client: TestClient) -> 
         assert _reply(ws.receive_text) == {"type": "pong", "t": 2.5}
 
 
+def test_tags_over_the_websocket_have_the_rest_api_limits(client: TestClient) -> None:
+    with client.websocket_connect("/ws") as ws:
+        _next(ws, "hello")
+        for tags, words in [(["x" * 65], "tags.0"), (["t"] * 51, "tags: List should have at most")]:
+            ws.send_json({"type": "action", "action": "record", "tags": tags})
+            assert words in _next(ws, "error")["error"]
+        ws.send_json({"type": "action", "action": "record", "tags": ["x" * 64] * 50})
+        episode = _next(ws, "ok")["result"]
+    listed = {e["id"]: e for e in client.get("/api/episodes").json()}
+    assert listed[episode]["tags"] == ["x" * 64] * 50
+
+
 def test_one_seat_watchers_cannot_drive_and_seat_hands_over(client: TestClient) -> None:
     with client.websocket_connect("/ws") as a, client.websocket_connect("/ws") as b:
         assert _next(a, "hello")["seat"] is True and _next(b, "hello")["seat"] is False

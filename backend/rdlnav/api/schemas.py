@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -11,6 +11,8 @@ from rdlnav.data import EpisodePublic, LabelEdit
 from rdlnav.data.queries import BulkAction, EpisodeRow
 
 __all__ = [
+    "MAX_TAGS",
+    "MAX_TAG_CHARS",
     "BulkDone",
     "BulkRequest",
     "ControlRequest",
@@ -32,6 +34,8 @@ __all__ = [
     "RecordingStopped",
     "ReplayStarted",
     "StatePublic",
+    "Tag",
+    "Tags",
     "WorldGeometry",
     "WorldRequest",
 ]
@@ -39,6 +43,13 @@ __all__ = [
 
 class _In(BaseModel):
     model_config = ConfigDict(extra="forbid")
+
+
+# An episode's tags, as REST bodies and the teleop WebSocket alike take them.
+MAX_TAG_CHARS = 64
+MAX_TAGS = 50
+Tag = Annotated[str, Field(max_length=MAX_TAG_CHARS)]
+Tags = Annotated[list[Tag], Field(max_length=MAX_TAGS)]
 
 
 # -- driving -----------------------------------------------------------------------------------
@@ -55,7 +66,7 @@ class ControlRequest(_In):
 class RecordingStart(_In):
     operator: str | None = Field(default=None, max_length=100)
     notes: str = Field(default="", max_length=10_000)
-    tags: list[str] = Field(default_factory=list, max_length=50)
+    tags: Tags = Field(default_factory=list)
 
 
 class WorldRequest(_In):
@@ -139,7 +150,7 @@ class WorldGeometry(BaseModel):
 class BulkRequest(_In):
     ids: list[RowIdItem] = Field(min_length=1, max_length=10_000)
     action: BulkAction
-    value: str | None = Field(default=None, max_length=64)
+    value: Tag | None = Field(default=None, description="the tag, or the split")
 
 
 class BulkDone(BaseModel):
@@ -183,7 +194,7 @@ class EditRequest(_In):
     start: int = Field(ge=0, le=MAX_ROW_ID)
     end: int = Field(ge=0, le=MAX_ROW_ID)
     command: float | None = None
-    tag: str | None = Field(default=None, max_length=64)
+    tag: Tag | None = None
     author: str | None = Field(default=None, max_length=100)
 
 

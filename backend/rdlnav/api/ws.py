@@ -30,6 +30,7 @@ from typing import Annotated, Any, Literal
 from fastapi import WebSocket, WebSocketDisconnect
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
+from rdlnav.api.schemas import Tags
 from rdlnav.data import StorageError
 from rdlnav.live import LiveSession, SessionError
 from rdlnav.live import commands as cmd
@@ -57,7 +58,7 @@ class ActionMsg(_Msg):
     action: Literal["start", "pause", "reset", "next_start", "record", "discard"]
     operator: str | None = Field(default=None, max_length=100)
     notes: str = Field(default="", max_length=10_000)
-    tags: list[Annotated[str, Field(max_length=64)]] = Field(default_factory=list, max_length=50)
+    tags: Tags = Field(default_factory=list)
     confirm: bool = False
 
 
