@@ -13,6 +13,11 @@ server -> client
   {"type": "frame", "rgb": base64 JPEG, "depth": base64 JPEG, "cells": 6x8 bools}
   {"type": "pong", "t": number}
   {"type": "ok", "action": ..., "result": ...} | {"type": "error", "error": str}
+
+A message that is malformed, has a number that is not finite, or is over MAX_MESSAGE_BYTES gets
+an error reply naming what is wrong, and the connection stays open. Only a message over
+MAX_FRAME_BYTES, the server's own limit (`rdlnav serve` hands it to uvicorn), closes the
+connection, with 1009.
 """
 
 from __future__ import annotations
@@ -36,10 +41,11 @@ from rdlnav.live import LiveSession, SessionError
 from rdlnav.live import commands as cmd
 from rdlnav.world import WorldFileError
 
-__all__ = ["ClientHub"]
+__all__ = ["MAX_FRAME_BYTES", "MAX_MESSAGE_BYTES", "ClientHub"]
 
 log = logging.getLogger(__name__)
-MAX_MESSAGE_BYTES = 16_384
+MAX_MESSAGE_BYTES = 16_384  # the largest message the page sends is an action with notes
+MAX_FRAME_BYTES = 4 << 20  # a larger one is not even read: it closes the connection
 
 
 class _Msg(BaseModel):
@@ -174,10 +180,11 @@ class ClientHub:
         text = message.get("text")
         if text is None:
             return {"type": "error", "error": "send JSON text frames, not binary"}
-        if len(text) > MAX_MESSAGE_BYTES:
+        size = len(text.encode())
+        if size > MAX_MESSAGE_BYTES:
             return {
                 "type": "error",
-                "error": f"message too large ({len(text)} bytes; the limit is {MAX_MESSAGE_BYTES})",
+                "error": f"message too large ({size} bytes; the limit is {MAX_MESSAGE_BYTES})",
             }
         try:
             msg = ClientMsg.validate_json(text)

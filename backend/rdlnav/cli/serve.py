@@ -54,6 +54,7 @@ def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from rdlnav.api import AppCfg, create_app
+    from rdlnav.api.ws import MAX_FRAME_BYTES
     from rdlnav.settings import get_settings
     from rdlnav.world import load_world_spec, resolve_world_path
 
@@ -76,5 +77,7 @@ def _serve(args: argparse.Namespace) -> int:
     )
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)
-    uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_max_size=1 << 20)
+    uvicorn.run(
+        app, host=args.host, port=args.port, log_level="warning", ws_max_size=MAX_FRAME_BYTES
+    )
     return 0
