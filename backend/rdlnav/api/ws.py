@@ -180,11 +180,10 @@ class ClientHub:
         text = message.get("text")
         if text is None:
             return {"type": "error", "error": "send JSON text frames, not binary"}
-        size = len(text.encode())
-        if size > MAX_MESSAGE_BYTES:
+        if len(text) > MAX_MESSAGE_BYTES:
             return {
                 "type": "error",
-                "error": f"message too large ({size} bytes; the limit is {MAX_MESSAGE_BYTES})",
+                "error": f"message too large ({len(text)} bytes; the limit is {MAX_MESSAGE_BYTES})",
             }
         try:
             msg = ClientMsg.validate_json(text)
