@@ -1,4 +1,5 @@
-"""The model registry: safetensors plus JSON, and a refusal for a different feature layout."""
+"""The model registry: safetensors plus JSON, a refusal for a different feature layout, a list
+that leaves damaged folders out, and ids only where paths are not allowed."""
 
 from __future__ import annotations
 
@@ -65,3 +66,51 @@ def test_unknown_model_names_what_exists(tmp_path: Path) -> None:
     _fake_sdl(tmp_path, current_layout())
     with pytest.raises(ModelError, match="no model 'nope'.*known: sdl-"):
         load_record("nope", tmp_path)
+
+
+def test_a_broken_model_json_is_left_out_of_the_list(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """One damaged folder among the models: the list is the sound models, and a warning names
+    each damaged folder once."""
+    model_id = _fake_sdl(tmp_path, current_layout())
+    sound = json.loads((tmp_path / model_id / "model.json").read_text())
+    broken = {
+        "deep": "[" * 100_000 + "]" * 100_000,
+        "nested": json.dumps(sound | {"metrics": {"m": json.loads("[" * 900 + "]" * 900)}}),
+        "list": "[]",
+        "bad-date": json.dumps(sound | {"created_at": 5}),
+        "half": '{"id": "half", "kind": "sdl"',
+    }
+    for name, text in broken.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "model.json").write_text(text)
+    with caplog.at_level("WARNING", logger="rdlnav.learning.registry"):
+        assert [r.id for r in list_models(tmp_path)] == [model_id]
+        assert [r.id for r in list_models(tmp_path, kind="sdl")] == [model_id]
+    for name in broken:
+        assert sum(str(tmp_path / name) in m for m in caplog.messages) == 1, name
+
+
+def test_ids_only_when_paths_are_not_allowed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With allow_paths=False a model is an id of models_dir and nothing else: no absolute
+    path, no `..`, no folder relative to the working directory."""
+    models, elsewhere = tmp_path / "models", tmp_path / "elsewhere"
+    inside = _fake_sdl(models, current_layout())
+    outside = _fake_sdl(elsewhere, current_layout())
+    assert load_record(inside, models, allow_paths=False).id == inside
+    assert load_record(elsewhere / outside, models).id == outside  # the CLI's explicit path
+    for ref in (
+        str(elsewhere / outside),
+        str(elsewhere / outside / "model.json"),
+        f"../elsewhere/{outside}",
+        f"{inside}/../../elsewhere/{outside}",
+    ):
+        with pytest.raises(ModelError, match=r"is not a model id .*read from .*models only"):
+            load_record(ref, models, allow_paths=False)
+    monkeypatch.chdir(elsewhere)  # `outside` is now a folder of the working directory
+    assert load_record(outside, models).id == outside
+    with pytest.raises(ModelError, match=rf"no model '{outside}' \(an id in .*models\); known: "):
+        load_record(outside, models, allow_paths=False)
