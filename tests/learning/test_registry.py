@@ -10,7 +10,9 @@ import pytest
 import torch
 
 from rdlnav.learning import ModelError, list_models, load_controller, load_record
+from rdlnav.learning.drivers import make_controller
 from rdlnav.learning.registry import current_layout, save_model
+from rdlnav.world import BuiltWorld
 
 
 def _fake_sdl(models_dir: Path, layout: dict) -> str:
@@ -114,3 +116,17 @@ def test_ids_only_when_paths_are_not_allowed(
     assert load_record(outside, models).id == outside
     with pytest.raises(ModelError, match=rf"no model '{outside}' \(an id in .*models\); known: "):
         load_record(outside, models, allow_paths=False)
+
+
+def test_the_web_apps_driver_names_only_model_ids(tmp_path: Path, tiny_world: BuiltWorld) -> None:
+    """make_controller(model_paths=False), as the live session calls it, takes an id only."""
+    models, elsewhere = tmp_path / "models", tmp_path / "elsewhere"
+    inside = _fake_sdl(models, current_layout())
+    outside = _fake_sdl(elsewhere, current_layout())
+    ctl = make_controller(f"model:{inside}", tiny_world, models_dir=models, model_paths=False)
+    assert ctl.name == f"model:{inside}"
+    assert make_controller(f"model:{elsewhere / outside}", tiny_world, models_dir=models)
+    with pytest.raises(ModelError, match="is not a model id"):
+        make_controller(
+            f"model:{elsewhere / outside}", tiny_world, models_dir=models, model_paths=False
+        )

@@ -41,6 +41,7 @@ def make_controller(
     noise: float = 0.0,
     mode: OutputMode | None = None,
     keyboard: Controller | None = None,
+    model_paths: bool = True,
 ) -> Controller:
     """The controller a driver name stands for.
 
@@ -51,6 +52,8 @@ def make_controller(
         noise: the expert's human-like mistakes, 0 (none) to 1.
         mode: learned models only: how the output becomes a command (default: the model's).
         keyboard: the controller that "keyboard" stands for (the live session's).
+        model_paths: whether "model:" may name a folder; False for a name from the web app,
+            which may name a model of models_dir by its id only.
     """
     parse_driver(name, keyboard=keyboard is not None)
     if name == "keyboard":
@@ -62,4 +65,6 @@ def make_controller(
         return RandomWalkController(seed=seed)
     from rdlnav.learning.controller import load_controller
 
-    return load_controller(name.removeprefix(MODEL_PREFIX), models_dir, mode=mode)
+    return load_controller(
+        name.removeprefix(MODEL_PREFIX), models_dir, mode=mode, allow_paths=model_paths
+    )
