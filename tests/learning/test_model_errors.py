@@ -1,10 +1,11 @@
 """Damaged or hostile model files: one ModelError that names the file and what is wrong, never a
-traceback from JSON, safetensors or PyTorch."""
+traceback from JSON, safetensors or PyTorch; the grid previews pass over such an autoencoder."""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,8 @@ from rdlnav.learning import registry as registry_module
 from rdlnav.learning.heads import build_head
 from rdlnav.learning.inputs import N_EXPERT, N_GRID
 from rdlnav.learning.kinds import KINDS
-from rdlnav.learning.nets import Encoder
+from rdlnav.learning.nets import Autoencoder, Encoder
+from rdlnav.learning.previews import latest_autoencoder
 from rdlnav.learning.registry import ModelRecord, current_layout, save_model
 
 
@@ -45,6 +47,21 @@ def _controller(models_dir: Path, kind: str = "rdl") -> ModelRecord:
         layout=current_layout(),
         normalisation=normalisation,
         dataset={},
+    )
+
+
+def _autoencoder(models_dir: Path, created_at: str) -> ModelRecord:
+    cfg = TrainCfg().autoencoder
+    net = Autoencoder(cfg)
+    return save_model(
+        models_dir,
+        kind="autoencoder",
+        tensors={f"{k}": v for k, v in net.state_dict().items()},
+        config={"autoencoder": asdict(cfg)},
+        layout=current_layout(),
+        normalisation={"grid_mean": [0.0] * N_GRID, "grid_std": [1.0] * N_GRID},
+        dataset={},
+        created_at=created_at,
     )
 
 
@@ -240,3 +257,28 @@ def test_huge_weights_are_refused_unread(tmp_path: Path, monkeypatch: pytest.Mon
     monkeypatch.setattr(registry_module, "load_file", lambda *_a: pytest.fail("read"))
     with pytest.raises(ModelError, match=r"model\.safetensors: \d+ bytes; weights are at most"):
         load_controller(rec.id, tmp_path)
+
+
+def test_grid_previews_pass_over_a_damaged_newest_autoencoder(tmp_path: Path) -> None:
+    older = _autoencoder(tmp_path, "2026-01-01T00:00:00+00:00")
+    newest = _autoencoder(tmp_path, "2026-06-01T00:00:00+00:00")
+    (Path(newest.path) / "model.safetensors").write_bytes(b"\x00" * 40)
+    preview = latest_autoencoder(tmp_path)
+    assert preview is not None and preview.record.id == older.id
+    grid = np.linspace(0, 1, N_GRID, dtype=np.float32)
+    assert preview.reconstruct(grid).shape == (N_GRID,)
+    assert latest_autoencoder(tmp_path) is preview  # the damaged one is not read again
+
+
+@pytest.mark.parametrize("damage", ["truncated weights", "a short grid mean", "no config"])
+def test_grid_previews_without_a_sound_autoencoder_have_none(tmp_path: Path, damage: str) -> None:
+    rec = _autoencoder(tmp_path, "2026-01-01T00:00:00+00:00")
+    edit = DAMAGE[damage][0]
+    edit(Path(rec.path))
+    assert latest_autoencoder(tmp_path) is None
+
+
+def test_grid_previews_refuse_autoencoder_weights_of_another_shape(tmp_path: Path) -> None:
+    rec = _autoencoder(tmp_path, "2026-01-01T00:00:00+00:00")
+    _tensors(lambda t: t.update({"decoder.0.weight": torch.zeros(3, 3)}))(Path(rec.path))
+    assert latest_autoencoder(tmp_path) is None
