@@ -181,7 +181,8 @@ DAMAGE: dict[str, tuple[Edit, str]] = {
     ),
     "encoder widths that skip the grid": (
         _json(lambda d: d["config"]["autoencoder"].update(widths=[50, 30, 20])),
-        r"'config\.autoencoder\.widths' is \[50, 30, 20\]; the encoder takes the 96-value",
+        r"'config\.autoencoder\.widths' is \[50, 30, 20\]; an encoder's widths are positive "
+        r"and the first is 96",
     ),
     "encoder widths that differ from the weights": (
         _json(lambda d: d["config"]["autoencoder"].update(widths=[96, 5])),
@@ -270,7 +271,10 @@ def test_grid_previews_pass_over_a_damaged_newest_autoencoder(tmp_path: Path) ->
     assert latest_autoencoder(tmp_path) is preview  # the damaged one is not read again
 
 
-@pytest.mark.parametrize("damage", ["truncated weights", "a short grid mean", "no config"])
+@pytest.mark.parametrize(
+    "damage",
+    ["truncated weights", "a short grid mean", "no config", "encoder widths that skip the grid"],
+)
 def test_grid_previews_without_a_sound_autoencoder_have_none(tmp_path: Path, damage: str) -> None:
     rec = _autoencoder(tmp_path, "2026-01-01T00:00:00+00:00")
     edit = DAMAGE[damage][0]

@@ -21,6 +21,7 @@ from rdlnav.learning.registry import (
     load_weights,
     require,
     require_vector,
+    require_widths,
 )
 from rdlnav.sim import Observation
 
@@ -85,12 +86,7 @@ def _tensors(
     are those of the networks that its config builds."""
     parts = {"head.": lambda: build_head(spec, n_inputs, cfg).net}
     if spec.uses_encoder:
-        widths = cfg.autoencoder.widths
-        if not widths or widths[0] != N_GRID:
-            raise ModelError(
-                f"{record.path}/model.json: 'config.autoencoder.widths' is {list(widths)}; "
-                f"the encoder takes the {N_GRID}-value depth grid"
-            )
+        widths = require_widths(record, cfg.autoencoder.widths, N_GRID)
         parts["encoder."] = lambda: Encoder(widths)
     return load_weights(record, parts)
 

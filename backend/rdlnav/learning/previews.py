@@ -21,6 +21,7 @@ from rdlnav.learning.registry import (
     load_weights,
     require,
     require_vector,
+    require_widths,
 )
 
 __all__ = ["AutoencoderPreview", "latest_autoencoder"]
@@ -69,12 +70,7 @@ def latest_autoencoder(models_dir: Path) -> AutoencoderPreview | None:
 
 def _load(rec: ModelRecord) -> AutoencoderPreview:
     """An autoencoder whose config, normalisation and weights fit one another."""
-    widths = tuple(require(rec, "config.autoencoder.widths", list))
-    if not widths or widths[0] != N_GRID:
-        raise ModelError(
-            f"{rec.path}/model.json: 'config.autoencoder.widths' is {list(widths)}; the "
-            f"autoencoder takes the {N_GRID}-value depth grid"
-        )
+    widths = require_widths(rec, require(rec, "config.autoencoder.widths", list), N_GRID)
     mean, std = (require_vector(rec, f"normalisation.{k}", N_GRID) for k in _STATS)
     cfg = AutoencoderCfg(widths=widths)
     tensors = load_weights(

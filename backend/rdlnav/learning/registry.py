@@ -14,7 +14,7 @@ import logging
 import math
 import re
 import secrets
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from datetime import UTC, datetime
 from pathlib import Path
@@ -43,6 +43,7 @@ __all__ = [
     "load_weights",
     "require",
     "require_vector",
+    "require_widths",
     "save_model",
 ]
 
@@ -255,6 +256,19 @@ def require_vector(record: ModelRecord, key: str, n: int) -> np.ndarray:
     if not ok or len(values) != n:
         raise ModelError(f"{path}: {key!r} must be {n} numbers, got {_summary(values)}")
     return np.array(values, np.float32)
+
+
+def require_widths(record: ModelRecord, widths: Sequence[Any], n_in: int) -> tuple[int, ...]:
+    """An encoder's layer widths as the record gives them, once they are positive whole
+    numbers and the first is `n_in`, the values the encoder takes."""
+    ok = all(isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in widths)
+    if not ok or not widths or widths[0] != n_in:
+        raise ModelError(
+            f"{Path(record.path) / 'model.json'}: 'config.autoencoder.widths' is "
+            f"{list(widths)}; an encoder's widths are positive and the first is {n_in}, the "
+            f"depth grid's values"
+        )
+    return tuple(widths)
 
 
 def _summary(values: list[Any]) -> str:
