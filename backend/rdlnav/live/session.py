@@ -244,6 +244,7 @@ class LiveSession:
                 models_dir=self.models_dir,
                 seed=int(time.time()),
                 keyboard=self.keyboard,
+                model_paths=False,  # a driver comes from the web app: a model of models_dir
             )
         except (DriverError, ModelError) as e:
             raise SessionError(str(e)) from None

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import re
 from collections.abc import AsyncIterator
 from dataclasses import asdict
 from pathlib import Path
@@ -30,7 +29,6 @@ from rdlnav.world import list_worlds
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api")
-_MODEL_ID = re.compile(r"^[A-Za-z0-9_-]{1,100}$")  # an id, never a path
 _DEFAULTS = TrainCfg()
 
 
@@ -99,7 +97,7 @@ def create_job(
             raise HTTPException(422, f"{name}: {e}") from None
     if body.autoencoder_id:
         try:
-            load_record(body.autoencoder_id, models_dir)
+            load_record(body.autoencoder_id, models_dir, allow_paths=False)
         except ModelError as e:
             raise HTTPException(422, f"autoencoder_id: {e}") from None
     params = body.model_dump()
@@ -120,9 +118,9 @@ def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict
         world = body.world
     else:
         raise HTTPException(422, f"world: no world named {body.world!r}; known: {list_worlds()}")
-    if body.model != "expert" and not _MODEL_ID.match(body.model):
-        raise HTTPException(422, f"model: expected expert or a model id, got {body.model!r}")
     try:
+        if body.model != "expert":
+            load_record(body.model, models_dir, allow_paths=False)  # an id of models_dir only
         resolve_model(body.model, models_dir)
     except ModelError as e:
         raise HTTPException(422, f"model: {e}") from None

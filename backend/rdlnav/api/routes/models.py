@@ -25,6 +25,6 @@ def models(models_dir: ModelsDirDep, kind: str | None = None) -> list[dict[str, 
 def model(model_id: str, models_dir: ModelsDirDep) -> dict[str, Any]:
     """One registered model's record: config, layout, normalisation, dataset, metrics."""
     try:
-        return asdict(load_record(model_id, models_dir))
+        return asdict(load_record(model_id, models_dir, allow_paths=False))
     except ModelError as e:
         raise HTTPException(404, str(e)) from None
