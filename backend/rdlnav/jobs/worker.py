@@ -154,6 +154,16 @@ def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:
     return kind, params
 
 
+def _refusals() -> tuple[type[Exception], ...]:
+    """The errors whose message says all: a model, data set, world or evaluation that cannot
+    be used. Any other exception is a bug, and its traceback goes to the job's log."""
+    from rdlnav.evaluation import EvalError
+    from rdlnav.learning import DatasetError, DriverError, ModelError
+    from rdlnav.world import WorldFileError
+
+    return (ModelError, DatasetError, DriverError, EvalError, WorldFileError)
+
+
 def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
     """Entry point of a worker process: run job `job_id` (training or evaluation) to its end."""
     from rdlnav.learning import Cancelled
@@ -168,6 +178,9 @@ def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
             metrics, result = _run_train(params, report, engine, Path(models_dir))
     except Cancelled:
         _finish(engine, job_id, status="cancelled", error="cancelled by the user")
+    except _refusals() as e:
+        report({"phase": "error", "log": str(e)})
+        _finish(engine, job_id, status="failed", error=str(e))
     except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
         report({"phase": "error", "log": traceback.format_exc(limit=5)})
         _finish(engine, job_id, status="failed", error=f"{type(e).__name__}: {e}")

@@ -9,6 +9,7 @@ from fastapi.testclient import TestClient
 
 from rdlnav.control import COMMANDS
 from rdlnav.data import make_engine
+from tests.api.routes.fakes import corrupt_weights, save_autoencoder
 
 
 def test_frame_images(lab: tuple[TestClient, str]) -> None:
@@ -40,6 +41,20 @@ def test_grid_and_reconstruction(lab: tuple[TestClient, str], tmp_path: Path) ->
     )
     g = client.get("/api/episodes/1/grid/0").json()
     assert len(g["reconstruction"]) == 96 and g["autoencoder"].startswith("autoencoder-")
+
+
+def test_a_damaged_newest_autoencoder_is_passed_over(
+    lab: tuple[TestClient, str], tmp_path: Path
+) -> None:
+    client, _ = lab
+    damaged = save_autoencoder(tmp_path / "m", created_at="2999-01-01T00:00:00+00:00")
+    corrupt_weights(damaged)
+    g = client.get("/api/episodes/1/grid/0")
+    assert g.status_code == 200 and g.json()["reconstruction"] is None, g.text
+    good = save_autoencoder(tmp_path / "m")  # older than the damaged one
+    g = client.get("/api/episodes/1/grid/0")
+    assert g.status_code == 200 and g.json()["autoencoder"] == good.id, g.text
+    assert len(g.json()["reconstruction"]) == 96
 
 
 def test_the_expert_track_repeats_the_clean_experts_labels(lab: tuple[TestClient, str]) -> None:
