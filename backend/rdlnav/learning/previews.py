@@ -70,7 +70,7 @@ def latest_autoencoder(models_dir: Path) -> AutoencoderPreview | None:
 
 def _load(rec: ModelRecord) -> AutoencoderPreview:
     """An autoencoder whose config, normalisation and weights fit one another."""
-    widths = require_widths(rec, require(rec, "config.autoencoder.widths", list), N_GRID)
+    widths = require_widths(rec, require(rec, "config.autoencoder.widths", (list, tuple)), N_GRID)
     mean, std = (require_vector(rec, f"normalisation.{k}", N_GRID) for k in _STATS)
     cfg = AutoencoderCfg(widths=widths)
     tensors = load_weights(

@@ -273,7 +273,8 @@ def require_widths(record: ModelRecord, widths: Sequence[Any], n_in: int) -> tup
 
 def _summary(values: list[Any]) -> str:
     odd = next((v for v in values if not isinstance(v, int | float) or isinstance(v, bool)), None)
-    return f"{len(values)} values" + ("" if odd is None else f", one of them {_a(odd)}")
+    counted = f"{len(values)} value" + ("" if len(values) == 1 else "s")
+    return counted + ("" if odd is None else f", one of them {_a(odd)}")
 
 
 def load_tensors(record: ModelRecord) -> dict[str, torch.Tensor]:
