@@ -8,7 +8,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import sync_playwright
+from playwright.sync_api import Page, sync_playwright
 
 from tests.conftest import start_server, write_world
 from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
@@ -38,7 +38,27 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str)
             page.goto(base + "/")
             page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
             page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=30_000)
+            assert "rdlnav_session" not in page.evaluate("document.cookie")  # HttpOnly
+            _logout_ends_the_session(page, base)
+            _after_login_the_browser_stays_here(page, base)
             browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+def _logout_ends_the_session(page: Page, base: str) -> None:
+    saved = page.context.cookies()
+    page.goto(base + "/logout")
+    page.wait_for_url("**/login")
+    page.context.add_cookies(saved)  # a copy of the old cookie opens nothing
+    page.goto(base + "/eval")
+    page.wait_for_url("**/login?next=/eval")
+
+
+def _after_login_the_browser_stays_here(page: Page, base: str) -> None:
+    # The browser reads /\evil.example/ as //evil.example/: the login must not send it there.
+    page.goto(base + "/login?next=/%5Cevil.example/")
+    page.fill("#token", TOKEN)
+    page.click("#login")
+    page.wait_for_url(base + "/")
