@@ -58,5 +58,11 @@ def test_bad_job_requests_are_refused(app_client: TestClient) -> None:
     assert r.status_code == 422 and "controller" in r.text
     r = app_client.post("/api/jobs", json={"episodes": "colour=blue"})
     assert r.status_code == 422 and "episodes" in r.text
+    r = app_client.post("/api/jobs", json={"episodes": "ids=1-99999999999999999999"})
+    assert r.status_code == 422 and r.json()["detail"].startswith("episodes: "), r.text
+    r = app_client.post(
+        "/api/jobs", content='{"seed": NaN}', headers={"Content-Type": "application/json"}
+    )
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "seed", r.text
     r = app_client.post("/api/drive", json={"driver": "model:nope"})
     assert r.status_code == 409 and "no model" in r.text
