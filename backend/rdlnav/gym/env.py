@@ -63,11 +63,13 @@ class WallFollowEnv(gymnasium.Env[ObsDict, Action]):
         sim: SimCfg | None = None,
         render_mode: str | None = None,
     ) -> None:
-        """Args:
-        world: a world name in worlds/, a world file, or a loaded world.
-        continuous: a Box action in degrees instead of the three commands.
-        terminate_on_failure: end the episode on a fall or a lost trajectory instead of
-            letting the supervisor put the robot back on the route.
+        """Load the world and build the simulation (its renderer included).
+
+        Args:
+            world: a world name in worlds/, a world file, or a loaded world.
+            continuous: a Box action in degrees instead of the three commands.
+            terminate_on_failure: end the episode on a fall or a lost trajectory instead of
+                letting the supervisor put the robot back on the route.
         """
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
