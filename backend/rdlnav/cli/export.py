@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _export(args: argparse.Namespace) -> int:
     from rdlnav.data import make_engine
-    from rdlnav.data.export import export_episodes
+    from rdlnav.data.export import ExportError, export_episodes
     from rdlnav.learning import parse_selector
     from rdlnav.learning.dataset import select_episode_ids
 
@@ -32,7 +32,7 @@ def _export(args: argparse.Namespace) -> int:
     ids = select_episode_ids(engine, parse_selector(args.episodes))
     try:
         result = export_episodes(engine, episode_ids=ids, fmt=args.format, out=Path(args.out))
-    except FileExistsError as e:
+    except (FileExistsError, ExportError) as e:
         return fail(e)
     print(
         f"exported {result.episodes} episodes, {result.frames} frames ({result.format}) "
