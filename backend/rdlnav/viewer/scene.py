@@ -1,19 +1,24 @@
-"""The static 3D scene in viser: terrain (holes and pits shaded dark), wall, guideline, robot."""
+"""The static 3D scene in viser: sky, ground, wall, guideline and robot."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import trimesh
 import viser
 
+from rdlnav.viewer.ground import matte_glb, skirt_mesh, terrain_mesh
 from rdlnav.world import BuiltWorld
 
-__all__ = ["RobotHandles", "build_scene"]
+__all__ = ["RobotHandles", "build_scene", "guideline_mesh", "wall_mesh"]
 
 _WHEELS = ("wheel_fl", "wheel_rl", "wheel_fr", "wheel_rr")
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+_ZENITH = (92, 146, 206)
+_HAZE = (208, 220, 230)
+_SKY_ROWS = 256
+_SKY_HORIZON = 0.3  # of the view's height, from the top, where the sky has faded to haze
+_FOG_NEAR_M = 40.0
+_FOG_FAR_M = 160.0
 
 
 class RobotHandles:
@@ -24,89 +29,41 @@ class RobotHandles:
         self.trail_name = trail_name
 
 
-def _terrain_mesh(world: BuiltWorld, step: int = 2) -> trimesh.Trimesh:
-    """The heightfield every `step` cells, for a browser that may render on the CPU.
-
-    Each vertex takes the lowest height of its block, so holes smaller than the display grid
-    still show, and is shaded by how far it lies below the undisturbed ground.
-    """
-    t = world.terrain
-    ny, nx = ((n - 1) // step * step + 1 for n in t.shape)
-    heights, nominal = t.heights[:ny, :nx], t.nominal[:ny, :nx]
-    low = heights.copy()
-    for dj in range(-(step // 2), step // 2 + 1):
-        for di in range(-(step // 2), step // 2 + 1):
-            low = np.minimum(low, np.roll(np.roll(heights, dj, 0), di, 1))
-    low, nominal = low[::step, ::step], nominal[::step, ::step]
-    my, mx = low.shape
-    xs = t.x0 + np.arange(mx) * t.resolution * step
-    ys = t.y0 + np.arange(my) * t.resolution * step
-    xx, yy = np.meshgrid(xs, ys)
-    vertices = np.column_stack([xx.ravel(), yy.ravel(), low.ravel()]).astype(np.float32)
-    idx = np.arange(mx * my).reshape(my, mx)
-    a, b, c, d = idx[:-1, :-1], idx[:-1, 1:], idx[1:, :-1], idx[1:, 1:]
-    faces = np.concatenate(
-        [np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)]
-    ).astype(np.uint32)
-    drop = np.clip((nominal - low).ravel() / 0.3, 0.0, 1.0)
-    base = np.array(world.spec.terrain.color) * 255
-    light = 0.85 + 0.3 * np.clip((low - low.mean()).ravel(), -0.5, 0.5)
-    rgb = np.clip(base[None, :] * light[:, None] * (1 - 0.75 * drop[:, None]), 0, 255)
-    colours = np.column_stack([rgb, np.full(len(rgb), 255)]).astype(np.uint8)
-    return trimesh.Trimesh(vertices=vertices, faces=faces, vertex_colors=colours, process=False)
+def _placement(model, geom: int) -> np.ndarray:  # noqa: ANN001 (mujoco.MjModel)
+    """The 4 x 4 pose of a world-body geom: MuJoCo keeps its mesh re-centred about it."""
+    transform = trimesh.transformations.quaternion_matrix(model.geom_quat[geom])  # w, x, y, z
+    transform[:3, 3] = model.geom_pos[geom]
+    return transform
 
 
-def _matte_glb(mesh: trimesh.Trimesh) -> bytes:
-    """GLB of a vertex-coloured mesh with a matte material.
-
-    trimesh writes no material for vertex colours, and glTF's default one is fully metallic,
-    which renders black without an environment map.
-    """
-    glb = mesh.export(file_type="glb")
-    n = int.from_bytes(glb[12:16], "little")
-    doc = json.loads(glb[20 : 20 + n])
-    doc["materials"] = [{"pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 1.0}}]
-    for prim in doc["meshes"][0]["primitives"]:
-        prim["material"] = 0
-    chunk = json.dumps(doc, separators=(",", ":")).encode()
-    chunk += b" " * (-len(chunk) % 4)
-    rest = glb[20 + n :]
-    header = (
-        b"glTF"
-        + (2).to_bytes(4, "little")
-        + (12 + 8 + len(chunk) + len(rest)).to_bytes(4, "little")
-    )
-    return header + len(chunk).to_bytes(4, "little") + b"JSON" + chunk + rest
+def _geoms(model, prefix: str) -> list[int]:  # noqa: ANN001
+    return [i for i in range(model.ngeom) if model.geom(i).name.startswith(prefix)]
 
 
-def _boxes_mesh(model, prefix: str) -> trimesh.Trimesh:  # noqa: ANN001 (mujoco.MjModel)
+def wall_mesh(model) -> trimesh.Trimesh:  # noqa: ANN001
+    """The wall's boxes, in world coordinates."""
     parts = []
-    for i in range(model.ngeom):
-        name = model.geom(i).name
-        if not name.startswith(prefix):
-            continue
+    for i in _geoms(model, "wall_"):
         box = trimesh.creation.box(extents=2 * model.geom_size[i])
-        transform = trimesh.transformations.quaternion_matrix(model.geom_quat[i])  # w, x, y, z
-        transform[:3, 3] = model.geom_pos[i]
-        box.apply_transform(transform)
+        box.apply_transform(_placement(model, i))
         parts.append(box)
     return trimesh.util.concatenate(parts)
 
 
-def _guideline_mesh(model) -> trimesh.Trimesh:  # noqa: ANN001
+def guideline_mesh(model) -> trimesh.Trimesh:  # noqa: ANN001
+    """The guideline's ribbons, in world coordinates, lying on the ground beside the wall."""
     parts = []
-    for i in range(model.nmesh):
-        if not model.mesh(i).name.startswith("guideline_"):
-            continue
-        va, vn = model.mesh_vertadr[i], model.mesh_vertnum[i]
-        fa, fn = model.mesh_faceadr[i], model.mesh_facenum[i]
-        parts.append(
-            trimesh.Trimesh(
-                vertices=model.mesh_vert[va : va + vn],
-                faces=model.mesh_face[fa : fa + fn],
-                process=False,
-            )
+    for i in _geoms(model, "guideline_"):
+        m = model.geom_dataid[i]
+        va, vn = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        fa, fn = model.mesh_faceadr[m], model.mesh_facenum[m]
+        piece = trimesh.Trimesh(
+            vertices=model.mesh_vert[va : va + vn],
+            faces=model.mesh_face[fa : fa + fn],
+            process=False,
         )
+        piece.apply_transform(_placement(model, i))
+        parts.append(piece)
     return trimesh.util.concatenate(parts)
 
 
@@ -156,19 +113,42 @@ def _add_robot(server: viser.ViserServer) -> dict[str, viser.FrameHandle]:
     return frames
 
 
+def _add_sky(scene: viser.SceneApi) -> None:
+    """A sky behind everything, and haze of the horizon's colour that hides the far ground."""
+    t = np.clip(np.linspace(0.0, 1.0, _SKY_ROWS) / _SKY_HORIZON, 0.0, 1.0)
+    t = t * t * (3 - 2 * t)
+    rows = np.array(_ZENITH) * (1 - t[:, None]) + np.array(_HAZE) * t[:, None]
+    image = np.repeat(rows[:, None, :], 2, axis=1).astype(np.uint8)
+    scene.set_background_image(image, format="png")
+    # The background image is shown as it is, but the fog's colour is taken as linear and
+    # encoded to sRGB on output: decode it first, or the far ground turns whiter than the sky.
+    haze = np.array(_HAZE) / 255
+    linear = np.where(haze <= 0.04045, haze / 12.92, ((haze + 0.055) / 1.055) ** 2.4)
+    scene.configure_fog(_FOG_NEAR_M, _FOG_FAR_M, color=tuple(float(c) for c in linear))
+
+
+def _add_lights(scene: viser.SceneApi) -> None:
+    """Cheap lighting: browsers without a GPU render in software, where shadows and image-based
+    lighting cost seconds a frame."""
+    scene.configure_environment_map(None)
+    scene.configure_default_lights(enabled=False, cast_shadow=False)
+    scene.add_light_ambient("/light/ambient", intensity=0.6)
+    scene.add_light_hemisphere(
+        "/light/sky", sky_color=_ZENITH, ground_color=(150, 125, 95), intensity=1.0
+    )
+    scene.add_light_directional("/light/sun", intensity=1.8, position=(-10.0, -6.0, 30.0))
+
+
 def build_scene(server: viser.ViserServer, world: BuiltWorld, model) -> RobotHandles:  # noqa: ANN001
     """Replace the scene with `world`; returns the handles that follow the robot."""
     scene = server.scene
     scene.reset()
     scene.set_up_direction("+z")
-    # Cheap lighting: browsers without a GPU render in software, where shadows and image-based
-    # lighting cost seconds a frame.
-    scene.configure_environment_map(None)
-    scene.configure_default_lights(enabled=False, cast_shadow=False)
-    scene.add_light_ambient("/light/ambient", intensity=1.2)
-    scene.add_light_directional("/light/sun", intensity=1.8, position=(-10.0, -6.0, 30.0))
-    scene.add_glb("/terrain", _matte_glb(_terrain_mesh(world)), **_NO_SHADOW)
-    walls = _boxes_mesh(model, "wall_")
+    _add_lights(scene)
+    _add_sky(scene)
+    scene.add_glb("/terrain", matte_glb(terrain_mesh(world)), **_NO_SHADOW)
+    scene.add_glb("/ground", matte_glb(skirt_mesh(world)), **_NO_SHADOW)
+    walls = wall_mesh(model)
     scene.add_mesh_simple(
         "/wall",
         walls.vertices,
@@ -177,7 +157,7 @@ def build_scene(server: viser.ViserServer, world: BuiltWorld, model) -> RobotHan
         flat_shading=True,
         **_NO_SHADOW,
     )
-    guide = _guideline_mesh(model)
+    guide = guideline_mesh(model)
     scene.add_mesh_simple(
         "/guideline",
         guide.vertices,
