@@ -6,13 +6,15 @@ import logging
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import viser
 
 from rdlnav.live import LiveSession
+from rdlnav.viewer.camera import FollowCfg, follow_view
 from rdlnav.viewer.scene import RobotHandles, build_scene
+from rdlnav.world import Route
 
 __all__ = ["ViewerCfg", "ViewerStreamer"]
 
@@ -25,8 +27,7 @@ class ViewerCfg:
 
     pose_hz: float = 40.0
     trail_hz: float = 2.0
-    follow_back_m: float = 3.2
-    follow_up_m: float = 1.8
+    follow: FollowCfg = field(default_factory=FollowCfg)
 
 
 class ViewerStreamer:
@@ -41,6 +42,7 @@ class ViewerStreamer:
         self._thread = threading.Thread(target=self._run, name="rdlnav-viewer", daemon=True)
         self._follow: dict[int, bool] = {}
         self._handles: RobotHandles | None = None
+        self._route: Route | None = None  # the route of the world the scene shows
         self._world_version = -1
         self.updates = 0
         self.updates_per_s = 0.0
@@ -95,6 +97,7 @@ class ViewerStreamer:
         world = self.session.world
         assert world is not None
         self._handles = build_scene(self.server, world, self.session.sim.model)
+        self._route = world.route
         self._world_version = version
 
     def _send_poses(self, poses) -> None:  # noqa: ANN001 (RobotPoses)
@@ -108,21 +111,19 @@ class ViewerStreamer:
         self._follow_cameras(poses.bodies["robot"])
 
     def _follow_cameras(self, body: tuple) -> None:
-        (x, y, z), (w, qx, qy, qz) = body
+        clients = [
+            c for c in self.server.get_clients().values() if self._follow.get(c.client_id, False)
+        ]
+        if not clients or self._route is None:
+            return
+        position, (w, qx, qy, qz) = body
         yaw = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-        c = self.cfg
-        eye = (
-            x - c.follow_back_m * math.cos(yaw),
-            y - c.follow_back_m * math.sin(yaw),
-            z + c.follow_up_m,
-        )
-        target = (x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw), z)
-        for client in self.server.get_clients().values():
-            if self._follow.get(client.client_id, False):
-                with client.atomic():
-                    client.camera.position = eye
-                    client.camera.look_at = target
-                    client.camera.up_direction = (0.0, 0.0, 1.0)
+        eye, target = follow_view(self._route, tuple(position), yaw, self.cfg.follow)
+        for client in clients:
+            with client.atomic():
+                client.camera.position = eye
+                client.camera.look_at = target
+                client.camera.up_direction = (0.0, 0.0, 1.0)
 
     def _send_trail(self, trail: tuple) -> None:
         if len(trail) < 2:
