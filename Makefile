@@ -43,3 +43,23 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/rdlnav bench
+
+# The LeRobot export loaded by the released lerobot, in a venv of its own beside the repository
+# (lerobot brings its own torch; scripts/lerobot-venv.sh builds it once, about 8 GB): record three
+# short expert episodes, relabel and exclude a few frames, export, and compare every frame.
+LEROBOT_VENV ?= $(abspath $(CURDIR)/../lerobot-venv)
+CHECK_LEROBOT_DIR ?= $(CURDIR)/datasets/check-lerobot
+
+.PHONY: check-lerobot
+check-lerobot: $(STAMP)
+	test -f $(LEROBOT_VENV)/.installed || LEROBOT_VENV=$(LEROBOT_VENV) scripts/lerobot-venv.sh
+	rm -rf $(CHECK_LEROBOT_DIR) && mkdir -p $(CHECK_LEROBOT_DIR)
+	MUJOCO_GL=egl $(BIN)/rdlnav collect --world train --driver expert --noise 0.5 --steps 120 \
+	  --episode-steps 40 --db $(CHECK_LEROBOT_DIR)/check.db
+	$(BIN)/python scripts/check_lerobot.py edit $(CHECK_LEROBOT_DIR)/check.db
+	$(BIN)/rdlnav export --format lerobot --db $(CHECK_LEROBOT_DIR)/check.db \
+	  --out $(CHECK_LEROBOT_DIR)/export
+	$(BIN)/python scripts/check_lerobot.py expected $(CHECK_LEROBOT_DIR)/check.db \
+	  $(CHECK_LEROBOT_DIR)/expected.json
+	$(LEROBOT_VENV)/bin/python scripts/check_lerobot.py verify $(CHECK_LEROBOT_DIR)/export \
+	  $(CHECK_LEROBOT_DIR)/expected.json
