@@ -118,8 +118,10 @@ def _reusable(cfg: TrainCfg, models_dir: Path) -> ModelRecord | None:
     layout = current_layout()["hash"]
     widths = list(cfg.autoencoder.widths)
     for rec in list_models(models_dir, kind="autoencoder"):
-        if rec.layout.get("hash") == layout and rec.config["autoencoder"]["widths"] == widths:
-            return rec
+        saved = rec.config.get("autoencoder")
+        if rec.layout.get("hash") == layout and isinstance(saved, dict):
+            if saved.get("widths") == widths:
+                return rec
     return None
 
 

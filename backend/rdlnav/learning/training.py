@@ -30,9 +30,17 @@ from rdlnav.learning.dataset import (
 from rdlnav.learning.heads import Head, build_head
 from rdlnav.learning.inputs import N_GRID, InputPath, frozen_encoder, grid_normalisation
 from rdlnav.learning.kinds import KindSpec, kind_spec
-from rdlnav.learning.nets import SCALE
+from rdlnav.learning.nets import SCALE, Encoder
 from rdlnav.learning.progress import Progress, StopCheck, never, quiet
-from rdlnav.learning.registry import ModelRecord, current_layout, load_tensors, save_model
+from rdlnav.learning.registry import (
+    ModelRecord,
+    current_layout,
+    load_weights,
+    require,
+    require_vector,
+    require_widths,
+    save_model,
+)
 
 __all__ = ["train"]
 
@@ -119,7 +127,11 @@ def _input_path(
     if ae is None:
         mean, std = grid_normalisation(np.concatenate([e.features[:, :N_GRID] for e in train_eps]))
         return InputPath(grid_mean=mean, grid_std=std, expert_features=spec.uses_expert_features)
-    encoder = frozen_encoder(tuple(ae.config["autoencoder"]["widths"]), load_tensors(ae))
+    widths = require_widths(ae, require(ae, "config.autoencoder.widths", (list, tuple)), N_GRID)
+    for k in ("grid_mean", "grid_std"):
+        require_vector(ae, f"normalisation.{k}", N_GRID)
+    tensors = load_weights(ae, {"encoder.": lambda: Encoder(widths)})  # draws no random numbers
+    encoder = frozen_encoder(widths, tensors)
     return InputPath.from_normalisation(
         ae.normalisation, encoder=encoder, expert_features=spec.uses_expert_features
     )
