@@ -75,3 +75,28 @@ def test_closing_marks_what_still_records_interrupted(
         assert s.get(Episode, ep_id).status == "interrupted"
     with pytest.raises(SessionError, match="^not recording$"):
         rec.stop()
+
+
+def test_each_recording_start_and_stop_is_one_log_line(
+    world_state: WorldState, db_url: str, caplog: pytest.LogCaptureFixture
+) -> None:
+    rec = Recordings(make_engine(db_url))
+    world_state.driver_name = "expert"
+    with caplog.at_level("INFO", logger="rdlnav.live.recording"):
+        ep_id = rec.start(world_state, StartRecording())
+        for _ in range(2):
+            rec.add(world_state, world_state.run.obs, 0.0, human=False)
+        assert rec.stop() == {"episode_id": ep_id, "frames": 2}
+        world_state.driver_name = "model:rdl-1"
+        rec.add(world_state, world_state.run.obs, 30.0, human=True)
+        takeover = rec.takeover.episode_id
+        rec.end_takeover()
+    lines = [r.getMessage() for r in caplog.records if r.name == "rdlnav.live.recording"]
+    assert lines == [
+        f"recording episode {ep_id} started: driver expert, world tiny",
+        f"recording episode {ep_id} stopped (complete): 2 frames, driver expert",
+        f"recording episode {takeover} started: driver keyboard (taking over from model:rdl-1),"
+        " world tiny",
+        f"recording episode {takeover} stopped (complete): 1 frame, driver keyboard (taking"
+        " over from model:rdl-1)",
+    ]

@@ -28,6 +28,7 @@ from rdlnav.sim import Observation
 __all__ = ["Recordings"]
 
 log = logging.getLogger(__name__)
+_Closing = Literal["complete", "interrupted", "discarded"]  # how a recording ends, for the log
 
 
 class Recordings:
@@ -40,13 +41,14 @@ class Recordings:
         # Episodes whose closing write was refused (full or read-only disk): closed as
         # interrupted once the database takes writes again.
         self._unclosed: set[int] = set()
+        self._drivers: dict[int, str] = {}  # who drives each open episode, for the log
 
     def start(self, w: WorldState, c: StartRecording) -> int:
         """Open a new episode for whatever drives the loaded world; returns its id."""
         if self.episode.recording:
             raise SessionError(f"already recording episode {self.episode.episode_id}")
         self._close_unclosed()
-        return self.episode.start(
+        ep_id = self.episode.start(
             world=w.world.spec.name,
             driver=w.driver_name,
             control_period_s=w.sim.control_period_s,
@@ -54,13 +56,16 @@ class Recordings:
             notes=c.notes,
             tags=c.tags,
         )
+        self._started(ep_id, w.driver_name, w.world.spec.name)
+        return ep_id
 
     def stop(self) -> dict[str, int]:
         """Close the episode being recorded (complete): its id and committed frame count."""
         if not self.episode.recording:
             raise SessionError("not recording")
         ep_id = self.episode.episode_id
-        return {"episode_id": ep_id, "frames": self.episode.stop()}
+        assert ep_id is not None
+        return {"episode_id": ep_id, "frames": self._close(self.episode)}
 
     def discard(self) -> int:
         """Stop recording and delete the episode; returns its id."""
@@ -68,20 +73,40 @@ class Recordings:
             raise SessionError("not recording: there is no current episode to discard")
         ep_id = self.episode.episode_id
         assert ep_id is not None
-        self.episode.stop()
+        self._close(self.episode, "discarded")
         delete_episode(engine=self.engine, episode_id=ep_id)
         return ep_id
 
     def end_takeover(self) -> None:
         """Close the takeover episode, if one is open (the model drives again)."""
         if self.takeover.recording:
-            self.takeover.stop()
+            self._close(self.takeover)
 
     def close(self, status: Literal["complete", "interrupted"] = "complete") -> None:
         """Close whatever is recording: the episode first, then a takeover."""
         for rec in (self.episode, self.takeover):
             if rec.recording:
-                rec.stop(status)
+                self._close(rec, status)
+
+    def _started(self, ep_id: int, driver: str, world: str) -> None:
+        self._drivers[ep_id] = driver
+        log.info("recording episode %d started: driver %s, world %s", ep_id, driver, world)
+
+    def _close(self, recorder: Recorder, status: _Closing = "complete") -> int:
+        """Stop a recorder (the episode closed as `status`) and log it; its frame count."""
+        ep_id = recorder.episode_id
+        assert ep_id is not None
+        driver = self._drivers.pop(ep_id, "?")
+        frames = recorder.stop("complete" if status == "discarded" else status)
+        log.info(
+            "recording episode %d stopped (%s): %d frame%s, driver %s",
+            ep_id,
+            status,
+            frames,
+            "" if frames == 1 else "s",
+            driver,
+        )
+        return frames
 
     def add(self, w: WorldState, obs: Observation, command: float, *, human: bool) -> str | None:
         """Record a finished control step; one a person drove also goes into a takeover episode.
@@ -98,13 +123,14 @@ class Recordings:
             self.end_takeover()
             return error
         if not self.takeover.recording:
-            self.takeover.start(
+            ep_id = self.takeover.start(
                 world=w.world.spec.name,
                 driver="keyboard",
                 control_period_s=w.sim.control_period_s,
                 tags=["intervention", w.driver_name],
                 notes=f"takeover while {w.driver_name} drove",
             )
+            self._started(ep_id, f"keyboard (taking over from {w.driver_name})", w.world.spec.name)
         try:
             self.takeover.add(obs, command)
         except RecorderError as e:
@@ -126,7 +152,7 @@ class Recordings:
         """
         ep_id = recorder.episode_id
         try:
-            recorder.stop("interrupted")
+            self._close(recorder, "interrupted")
         except Exception:  # noqa: BLE001 (closing the episode may be refused too)
             if ep_id is not None:
                 self._unclosed.add(ep_id)
