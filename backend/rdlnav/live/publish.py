@@ -86,6 +86,9 @@ def state_snapshot(
     """The live robot and session as `GET /api/state` and the websocket show them."""
     run, obs, sim = w.run, w.run.obs, w.sim
     x, y, yaw, speed, yaw_rate = sim.kinematics()
+    replay = w.replay.status(sim.control_period_s) if w.replay else None
+    if replay is not None:
+        speed = replay["speed_mps"]  # a replayed pose is placed, not driven: no velocity
     return {
         "world": w.world.spec.name,
         "world_version": world_version,
@@ -101,6 +104,7 @@ def state_snapshot(
         "takeover": w.model_driving and bool(keyboard.held),
         "intervention": recordings.takeover.episode_id,
         "replaying": w.replay.episode_id if w.replay else None,
+        "replay": replay,
         "keys": keyboard.held,
         "recording": recordings.episode.episode_id,
         "episode_frames": recordings.episode.frames if recordings.episode.recording else 0,

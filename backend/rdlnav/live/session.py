@@ -162,8 +162,9 @@ class LiveSession:
     def _tick_once(self, tick: float) -> None:
         """One tick of simulated time: a replay's, or the driven robot's."""
         w = self._live
-        if w.replay is not None and not w.running:
-            stepping.replay_tick(w, tick)
+        if w.replay is not None:
+            if stepping.replay_tick(w, tick, show=self._show):
+                self._end_replay()
         elif w.running:
             try:
                 stepping.tick(w, tick, self.keyboard, finish=self._record, show=self._show)
@@ -221,10 +222,19 @@ class LiveSession:
         self.keyboard.reset()
 
     def _place(self, start: int) -> None:
-        """Put the robot at a start pose: a new run, with the driver's memory cleared."""
+        """Put the robot at a start pose: a new run, with the driver's memory cleared (a replay
+        being shown ends)."""
         w = self._live
+        w.replay = None
         w.run = self._new_run(w.sim, start)
         w.controller.reset()
+
+    def _end_replay(self) -> None:
+        """Stop showing a replay; the live robot is back at its start pose, paused."""
+        w = self._live
+        if w.replay is not None:
+            log.info("replay of episode %d ended", w.replay.episode_id)
+            self._place(w.run.start_index)
 
     def _new_run(self, sim: Simulation, start: int) -> Run:
         """A run from start pose `start` (the simulation is reset there; a takeover ends)."""
@@ -249,6 +259,7 @@ class LiveSession:
         except (DriverError, ModelError) as e:
             raise SessionError(str(e)) from None
         w.driver_name = name
+        self._end_replay()
         w.controller.reset()
         w.running = True
 
@@ -262,9 +273,10 @@ class LiveSession:
             case cmd.Key():
                 self.keyboard.release(c.key)
             case cmd.Action(kind="start"):
-                w.replay = None
+                self._end_replay()
                 w.running = True
-            case cmd.Action(kind="pause"):
+            case cmd.Action(kind="pause"):  # also ends a replay
+                self._end_replay()
                 w.running = False
                 self.recordings.end_takeover()
             case cmd.Action(kind="reset"):
@@ -308,6 +320,7 @@ class LiveSession:
         self.recordings.end_takeover()
         w.replay = playback
         w.run.trail.clear()
+        w.run.frame_due = 0.0  # the cameras show the replayed robot's view from its first tick
         return c.episode_id
 
     # -- stepping --------------------------------------------------------------------------------

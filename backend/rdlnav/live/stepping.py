@@ -41,13 +41,17 @@ def press_key(w: WorldState, keyboard: KeyboardController, key: KeyName) -> None
         w.step_by_human = w.model_driving
 
 
-def replay_tick(w: WorldState, dt: float) -> None:
-    """Advance a replay by `dt`: show the recorded pose; the replay ends at its last."""
+def replay_tick(w: WorldState, dt: float, *, show: Show) -> bool:
+    """Advance a replay by `dt`: show the recorded pose (and what the camera sees from it, at
+    the camera's rate); whether that was the episode's last."""
     assert w.replay is not None
     qpos, over = w.replay.advance(dt, w.sim.control_period_s)
     w.sim.show_state(qpos)
-    if over:
-        w.replay = None
+    w.run.frame_due -= dt
+    if w.run.frame_due <= 0 and not over:
+        rgb, depth, features = w.sim.render_view()
+        show(w.run, rgb, depth, features.guide_cells)
+    return over
 
 
 def tick(
