@@ -1,10 +1,12 @@
 """Training a controller: SDL (least squares), RDL (BPTT), the MLP-LSTM (end to end), or one of
 the ablations (see kinds.py).
 
-`train(cfg, ...)` reads top to bottom: load and split the episodes, get a frozen encoder (reuse
-a compatible one or train it; only the kinds with `uses_encoder` take one), fit the kind's head,
-evaluate it on the validation episodes, register it. Progress goes to a callback as dicts, so
-the CLI prints it and a job stores it.
+`train(cfg, ...)` reads top to bottom: load and split the episodes (those marked as validation
+in the labeler, else a random 20%), check the data, get a frozen encoder (reuse a compatible one
+or train it; only the kinds with `uses_encoder` take one), fit the kind's head, evaluate it on
+the validation episodes, check the result, register it. Progress goes to a callback as dicts,
+so the CLI prints it and a job stores it; warnings (guardrails.py) go with it and into the
+model's metrics.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ from typing import Any
 import numpy as np
 import torch
 from sqlalchemy import Engine
+from sqlmodel import Session, col, select
 
+from rdlnav.data import Episode
 from rdlnav.learning.autoencoder_training import autoencoder_for
 from rdlnav.learning.config import TrainCfg
 from rdlnav.learning.dataset import (
@@ -27,7 +31,8 @@ from rdlnav.learning.dataset import (
     parse_selector,
     split_episodes,
 )
-from rdlnav.learning.heads import Head, build_head
+from rdlnav.learning.guardrails import NoEpisodes, check_data, check_result
+from rdlnav.learning.heads import Head, RecurrentHead, build_head
 from rdlnav.learning.inputs import N_GRID, InputPath, frozen_encoder, grid_normalisation
 from rdlnav.learning.kinds import KindSpec, kind_spec
 from rdlnav.learning.nets import SCALE, Encoder
@@ -42,7 +47,7 @@ from rdlnav.learning.registry import (
     save_model,
 )
 
-__all__ = ["train"]
+__all__ = ["check_training_data", "train"]
 
 
 def train(
@@ -60,8 +65,11 @@ def train(
     spec = kind_spec(cfg.controller)
     selector = parse_selector(cfg.episodes)
     episodes = _episodes(engine, selector)
-    train_eps, val_eps = split_episodes(episodes, val_fraction=cfg.val_fraction, seed=cfg.seed)
+    train_eps, val_eps = _split(cfg, engine, episodes)
+    _, data_findings = check_data(train_eps, val_eps, memory=spec.memory)
     progress(_data_event(episodes, train_eps, val_eps))
+    for f in data_findings:
+        progress({"phase": "data", "warning": f.as_dict(), "log": f"warning: {f.message}"})
 
     ae: ModelRecord | None = None
     if spec.uses_encoder:
@@ -74,10 +82,21 @@ def train(
     if head.standardize_inputs:
         path = path.standardised_on([e.features for e in train_eps])
     train_seqs, val_seqs = _seqs(path, train_eps), _seqs(path, val_eps)
-    head.fit(train_seqs, val_seqs, progress=progress, should_stop=should_stop)
+    progress(_head_event(spec, head, train_eps))
+    val_losses: list[tuple[int, float]] = []
+    head.fit(
+        train_seqs,
+        val_seqs,
+        progress=_kept_val_losses(progress, val_losses),
+        should_stop=should_stop,
+    )
 
     metrics = _metrics(head, train_seqs, val_seqs, episodes, train_eps, val_eps)
     metrics["train_seconds"] = round(time.perf_counter() - t0, 2)
+    findings = data_findings + check_result(metrics, val_losses)
+    metrics["warnings"] = [f.as_dict() for f in findings]
+    for f in findings[len(data_findings) :]:
+        progress({"phase": "done", "warning": f.as_dict(), "log": f"warning: {f.message}"})
     record = save_model(
         models_dir,
         kind=cfg.controller,
@@ -93,14 +112,59 @@ def train(
     return record
 
 
+def check_training_data(cfg: TrainCfg, *, engine: Engine) -> dict[str, Any]:
+    """What a run of `cfg` would train on, split as it would be, and its data's warnings."""
+    spec = kind_spec(cfg.controller)
+    episodes = _episodes(engine, parse_selector(cfg.episodes))
+    train_eps, val_eps = _split(cfg, engine, episodes)
+    summary, findings = check_data(train_eps, val_eps, memory=spec.memory)
+    return summary.as_dict() | {"warnings": [f.as_dict() for f in findings]}
+
+
 def _episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData]:
     episodes = load_episodes(engine, selector)
     if not episodes:
-        raise DatasetError(
-            f"no episodes match {selector.as_text()!r}: record or collect some "
-            f"first (rdlnav collect), or change --episodes"
-        )
+        raise NoEpisodes(selector.as_text())
     return episodes
+
+
+def _split(
+    cfg: TrainCfg, engine: Engine, episodes: list[EpisodeData]
+) -> tuple[list[EpisodeData], list[EpisodeData]]:
+    """The episodes marked as validation in the labeler, if any are; else a random 20%."""
+    with Session(engine) as s:
+        marked = set(s.exec(select(Episode.id).where(col(Episode.split) == "val")).all())
+    val = [e for e in episodes if e.episode_id in marked]
+    train = [e for e in episodes if e.episode_id not in marked]
+    if val and not train:
+        raise DatasetError(
+            f"all {len(val)} selected episodes are marked as validation: leave some for "
+            "training (split train or none in the labeler)"
+        )
+    if val:
+        return train, val
+    return split_episodes(episodes, val_fraction=cfg.val_fraction, seed=cfg.seed)
+
+
+def _head_event(spec: KindSpec, head: Head, train_eps: list[EpisodeData]) -> dict[str, Any]:
+    """The event that starts the controller phase: what is fitted, and its loss's unit."""
+    classes = isinstance(head, RecurrentHead) and head.classes
+    return {
+        "phase": "controller",
+        "loss_unit": "nats" if classes else "deg²",
+        "log": f"fitting the {spec.label} on {sum(len(e) for e in train_eps)} frames",
+    }
+
+
+def _kept_val_losses(progress: Progress, into: list[tuple[int, float]]) -> Progress:
+    """`progress`, keeping each controller epoch's validation loss in `into` on the way."""
+
+    def report(event: dict[str, Any]) -> None:
+        if event.get("phase") == "controller" and event.get("val_loss") is not None:
+            into.append((int(event["epoch"]), float(event["val_loss"])))
+        progress(event)
+
+    return report
 
 
 def _data_event(
