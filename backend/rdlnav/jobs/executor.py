@@ -7,7 +7,8 @@ cluster; it reports through the job's rows, so the database must be one the node
 The server process never trains: it spawns a worker (multiprocessing, spawn) and a monitor
 thread watches it. A worker that dies without finishing its job (a crash, an out-of-memory
 kill) has its job marked failed with the exit code; a cancel is asked through the job row and
-enforced by terminating the worker if it does not stop by itself.
+enforced by terminating the worker if it does not stop by itself. Each change of a job's state
+(queued, running, and how it ended) is one line of the server's log.
 """
 
 from __future__ import annotations
@@ -91,6 +92,21 @@ def _exit_reason(code: int | None) -> str:
     return f"the worker process exited with code {code} before finishing"
 
 
+def _describe(job: Job) -> str:
+    """A job's kind, and for training the controller."""
+    controller = (job.params or {}).get("controller") if job.kind == "train" else None
+    return f"{job.kind} {controller}" if controller else job.kind
+
+
+def _took(job: Job) -> str:
+    if job.started_at is None or job.finished_at is None:
+        return ""
+    start, end = job.started_at, job.finished_at
+    if (start.tzinfo is None) != (end.tzinfo is None):  # SQLite returns them without a zone
+        start, end = start.replace(tzinfo=None), end.replace(tzinfo=None)
+    return f" after {(end - start).total_seconds():.1f} s"
+
+
 class LocalExecutor:
     """Runs jobs in local worker processes."""
 
@@ -99,6 +115,7 @@ class LocalExecutor:
         self._ctx = mp.get_context("spawn")
         self._procs: dict[int, Any] = {}
         self._cancel_at: dict[int, float] = {}
+        self._seen: dict[int, str] = {}  # the state of each watched job last logged
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._watch, name="rdlnav-jobs", daemon=True)
@@ -117,7 +134,8 @@ class LocalExecutor:
             for proc in self._procs.values():
                 proc.join(timeout=5)
             self._procs.clear()
-        mark_interrupted_jobs(self.engine)
+        for job_id in mark_interrupted_jobs(self.engine):
+            log.info("job %s interrupted: the server stopped", job_id)
 
     def submit(self, *, kind: str, params: dict[str, Any]) -> Job:
         """Create a job row and start its worker."""
@@ -126,6 +144,7 @@ class LocalExecutor:
             s.add(job)
             s.commit()
             s.refresh(job)
+        self._log_state(job)
         proc = self._launch(job.id)
         with self._lock:
             self._procs[job.id] = proc
@@ -173,7 +192,24 @@ class LocalExecutor:
                 except Exception:  # the watch outlives any one bad check
                     log.exception("job %s check failed", job_id)
 
+    def _log_state(self, job: Job) -> None:
+        """One log line when a job's state differs from the one last logged."""
+        if job.id is None or self._seen.get(job.id) == job.status:
+            return
+        self._seen[job.id] = job.status
+        what = f"job {job.id} ({_describe(job)}) {job.status}"
+        if job.status == "failed":
+            log.warning("%s: %s", what, job.error)
+        elif job.status in JOB_ACTIVE:
+            log.info("%s", what)
+        else:
+            log.info("%s%s", what, _took(job))
+
     def _check(self, job_id: int, proc: Any) -> None:
+        with Session(self.engine) as s:
+            job = s.get(Job, job_id)
+            if job is not None:
+                self._log_state(job)
         asked = self._cancel_at.get(job_id)
         if proc.is_alive():
             if asked is not None and time.monotonic() - asked > _CANCEL_GRACE_S:
@@ -186,6 +222,9 @@ class LocalExecutor:
         with Session(self.engine) as s:
             job = s.get(Job, job_id)
             if job is None or job.status not in JOB_ACTIVE:
+                if job is not None:
+                    self._log_state(job)
+                self._seen.pop(job_id, None)
                 return
             if job.cancel_requested:
                 job.status, job.error = "cancelled", "cancelled by the user"
@@ -195,3 +234,6 @@ class LocalExecutor:
             job.finished_at = datetime.now(UTC)
             s.add(job)
             s.commit()
+            s.refresh(job)
+            self._log_state(job)
+        self._seen.pop(job_id, None)

@@ -20,7 +20,11 @@ _AE_SHARE = 0.4  # share of the progress bar for the autoencoder when one is tra
 
 
 class _Reporter:
-    """Turns training progress into JobEvent rows, progress and time left."""
+    """Turns a job's progress into JobEvent rows, progress and time left.
+
+    Time left is the rest of the bar at the rate of the current phase: a phase that started
+    late (data loading, the worker's start) or runs faster than the last one does not count.
+    """
 
     def __init__(self, engine: Engine, job_id: int) -> None:
         self.engine, self.job_id = engine, job_id
@@ -28,31 +32,63 @@ class _Reporter:
         self.ae_trained = False
         self.last_cancel_check = 0.0
         self.cancel = False
+        self.phase: str | None = None
+        self.phase_t0 = self.t0
+        self.phase_p0 = 0.0  # the bar's position when the phase began
+        self.done = 0.0
 
     def __call__(self, event: dict[str, Any]) -> None:
-        now = time.monotonic() - self.t0
+        """Store one event and advance the job's progress by it."""
+        now = time.monotonic()
         with Session(self.engine) as s:
-            s.add(JobEvent(job_id=self.job_id, t=round(now, 3), data=event))
+            s.add(JobEvent(job_id=self.job_id, t=round(now - self.t0, 3), data=event))
             job = s.get(Job, self.job_id)
             assert job is not None
-            if event.get("phase") == "autoencoder" and "epoch" in event:
-                self.ae_trained = True
-            if event.get("phase") == "eval" and "run" in event:
-                overall = (event["run"] + 1) / event["runs"]
-                job.progress = round(min(overall, 0.99), 4)
-                job.eta_s = round(now / overall * (1 - overall), 1)
-            elif "epoch" in event:
-                frac = event["epoch"] / event["epochs"]
-                if event["phase"] == "autoencoder":
-                    overall = _AE_SHARE * frac
-                else:
-                    start = _AE_SHARE if self.ae_trained else 0.0
-                    overall = start + (1 - start) * frac
-                job.progress = round(min(overall, 0.99), 4)
-                job.eta_s = round(now / overall * (1 - overall), 1) if overall > 0 else None
-            job.phase = event.get("phase", job.phase)
+            self._enter(event.get("phase"), now)
+            overall = self._overall(event)
+            if overall is not None:
+                self._advance(job, overall, now)
+            job.phase = self.phase or job.phase
             s.add(job)
             s.commit()
+
+    def frames(self, done: int, total: int) -> None:
+        """A collect job's progress: frames recorded of the total (no event row). Frame 0 is
+        the start of the drive, once the world is built: the phase's rate counts from there."""
+        now = time.monotonic()
+        with Session(self.engine) as s:
+            job = s.get(Job, self.job_id)
+            assert job is not None
+            self._enter("collect", now)
+            if done == 0:
+                self.phase_t0 = now
+            self._advance(job, done / max(total, 1), now)
+            job.phase = "collect"
+            s.add(job)
+            s.commit()
+
+    def _enter(self, phase: str | None, now: float) -> None:
+        if phase and phase != self.phase:
+            self.phase, self.phase_t0, self.phase_p0 = phase, now, self.done
+
+    def _overall(self, event: dict[str, Any]) -> float | None:
+        """The bar's position after this event, if it moves it."""
+        if event.get("phase") == "eval" and "run" in event:
+            return (event["run"] + 1) / event["runs"]
+        if "epoch" not in event:
+            return None
+        frac = event["epoch"] / event["epochs"]
+        if event["phase"] == "autoencoder":
+            self.ae_trained = True
+            return _AE_SHARE * frac
+        start = _AE_SHARE if self.ae_trained else 0.0
+        return start + (1 - start) * frac
+
+    def _advance(self, job: Job, overall: float, now: float) -> None:
+        self.done = overall
+        job.progress = round(min(overall, 0.99), 4)
+        gained, spent = overall - self.phase_p0, now - self.phase_t0
+        job.eta_s = round(spent / gained * (1 - overall), 1) if gained > 0 else None
 
     def should_stop(self) -> bool:
         """Whether the user asked the job to stop (the job row is read at most every 0.5 s)."""
@@ -95,7 +131,9 @@ def _eval_progress(run: dict[str, Any], runs: int) -> dict[str, Any]:
     }
 
 
-def _run_eval(params: dict[str, Any], report: _Reporter, models_dir: Path) -> JobOutcome:
+def _run_eval(
+    params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
+) -> JobOutcome:
     """An evaluation job: the protocol on one world, reported run by run."""
     from rdlnav.evaluation import evaluate
     from rdlnav.learning import Cancelled
@@ -142,6 +180,36 @@ def _run_train(
     return record.metrics, {"model_id": record.id, "controller": record.kind, "path": record.path}
 
 
+def _run_collect(
+    params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
+) -> JobOutcome:
+    """A collect job: the noisy expert's demonstrations, recorded at simulation speed."""
+    from rdlnav.jobs.collect import CollectCfg, run_collect
+
+    cfg = CollectCfg.from_params(params)
+    report({"phase": "collect", "log": f"collecting {cfg.frames} frames on {cfg.world}"})
+    metrics, result = run_collect(
+        cfg,
+        engine=engine,
+        world_path=params.get("world_path") or cfg.world,
+        models_dir=models_dir,
+        on_frames=report.frames,
+        should_stop=report.should_stop,
+    )
+    report({"phase": "collect", "log": _collected(metrics)})
+    return metrics, result
+
+
+def _collected(metrics: dict[str, Any]) -> str:
+    return (
+        f"recorded {metrics['frames']} frames in {metrics['episodes']} episodes in "
+        f"{metrics['wall_s']:.0f} s ({metrics['frames_per_s']} frames/s)"
+    )
+
+
+_RUNS = {"eval": _run_eval, "collect": _run_collect}
+
+
 def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:
     """Mark the job running in this process; its kind and parameters."""
     with Session(engine) as s:
@@ -155,36 +223,66 @@ def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:
 
 
 def _refusals() -> tuple[type[Exception], ...]:
-    """The errors whose message says all: a model, data set, world or evaluation that cannot
-    be used. Any other exception is a bug, and its traceback goes to the job's log."""
+    """The errors whose message says all: a model, data set, world, evaluation or recording
+    that cannot be used. Any other exception is a bug, and its traceback goes to the job's log."""
+    from rdlnav.data import RecorderError, StorageError
     from rdlnav.evaluation import EvalError
     from rdlnav.learning import DatasetError, DriverError, ModelError
     from rdlnav.world import WorldFileError
 
-    return (ModelError, DatasetError, DriverError, EvalError, WorldFileError)
+    return (
+        ModelError,
+        DatasetError,
+        DriverError,
+        EvalError,
+        WorldFileError,
+        RecorderError,
+        StorageError,
+    )
+
+
+def _page_words(e: Exception) -> str:
+    """A refusal in the words of the web pages, which run the jobs (not the CLI's)."""
+    from rdlnav.learning.guardrails import NoEpisodes
+
+    return e.page_text() if isinstance(e, NoEpisodes) else str(e)
 
 
 def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
-    """Entry point of a worker process: run job `job_id` (training or evaluation) to its end."""
+    """Entry point of a worker process: run job `job_id` (training, evaluation or collection)
+    to its end."""
+    from rdlnav.jobs.collect import CollectStopped
     from rdlnav.learning import Cancelled
 
     engine = make_engine(db_url)
     kind, params = _start(engine, job_id)
     report = _Reporter(engine, job_id)
+    run = _RUNS.get(kind, _run_train)
     try:
-        if kind == "eval":
-            metrics, result = _run_eval(params, report, Path(models_dir))
-        else:
-            metrics, result = _run_train(params, report, engine, Path(models_dir))
+        metrics, result = run(params, report, engine, Path(models_dir))
+    except CollectStopped as stop:
+        metrics, result = stop.outcome
+        report({"phase": "collect", "log": "cancelled: " + _collected(metrics)})
+        _finish(
+            engine,
+            job_id,
+            status="cancelled",
+            error="cancelled by the user",
+            metrics=metrics,
+            result=result,
+        )
     except Cancelled:
         _finish(engine, job_id, status="cancelled", error="cancelled by the user")
     except _refusals() as e:
-        report({"phase": "error", "log": str(e)})
-        _finish(engine, job_id, status="failed", error=str(e))
+        reason = _page_words(e)
+        report({"phase": "error", "log": reason})
+        _finish(engine, job_id, status="failed", error=reason)
     except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
         report({"phase": "error", "log": traceback.format_exc(limit=5)})
         _finish(engine, job_id, status="failed", error=f"{type(e).__name__}: {e}")
     else:
+        if "warnings" in metrics:
+            result = result | {"warnings": metrics["warnings"]}
         _finish(
             engine,
             job_id,
