@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rdlnav.cli.args import add_db, add_world, database, fail
 
 if TYPE_CHECKING:
     from rdlnav.settings import Settings
 
-__all__ = ["register"]
+__all__ = ["LOG_FORMAT", "log_config", "register"]
+
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -50,6 +52,20 @@ def _allowed_hosts(host: str, settings: Settings) -> tuple[str, ...]:
     return () if _is_loopback(host) else (host,)
 
 
+def log_config(level: str = "INFO") -> dict[str, Any]:
+    """The server's logging: time, level and logger name on every line of the app's loggers
+    and of uvicorn's, its access log included, to stderr."""
+    handler = {"class": "logging.StreamHandler", "formatter": "plain", "stream": "ext://sys.stderr"}
+    quiet = {"handlers": ["stderr"], "level": level, "propagate": False}
+    return {
+        "version": 1,
+        "disable_existing_loggers": False,
+        "formatters": {"plain": {"format": LOG_FORMAT}},
+        "handlers": {"stderr": handler},
+        "loggers": {name: quiet for name in ("rdlnav", "uvicorn", "uvicorn.access")},
+    }
+
+
 def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -73,11 +89,17 @@ def _serve(args: argparse.Namespace) -> int:
             viser_port=args.viser_port,
             token=settings.token or None,
             allowed_hosts=_allowed_hosts(args.host, settings),
+            shipped_dir=settings.shipped_models_dir,
         )
     )
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"rdlnav: open http://{shown}:{args.port}/  (database {db})", flush=True)
     uvicorn.run(
-        app, host=args.host, port=args.port, log_level="warning", ws_max_size=MAX_FRAME_BYTES
+        app,
+        host=args.host,
+        port=args.port,
+        log_config=log_config(),
+        access_log=True,
+        ws_max_size=MAX_FRAME_BYTES,
     )
     return 0
