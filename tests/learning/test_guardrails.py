@@ -109,13 +109,17 @@ def test_the_check_sees_what_training_would_and_honours_validation_marks(tmp_pat
         s.commit()
     out = check_training_data(TrainCfg(), engine=engine)
     assert (out["train_episodes"], out["val_episodes"], out["val_frames"]) == (2, 1, 40)
-    try:
-        check_training_data(TrainCfg(episodes="tag=nothing"), engine=engine)
-    except NoEpisodes as e:
-        assert "rdlnav collect" in str(e) and "--episodes" in str(e)
-        assert "training page" in e.page_text() and "--" not in e.page_text()
-    else:
-        raise AssertionError("no episodes were accepted")
+    out = check_training_data(TrainCfg(episodes="tag=nothing"), engine=engine)
+    assert out["train_frames"] == 0 and _codes_of(out) == ["no_episodes"]
+    assert "training page" in out["warnings"][0]["advice"]
+
+
+def test_no_episodes_speaks_to_cli_users_and_to_the_page() -> None:
+    e = NoEpisodes("tag=nothing")
+    assert "rdlnav collect" in str(e) and "--episodes" in str(e)
+    page = e.page_text()
+    assert "collect demonstrations with the expert on the training page" in page
+    assert "drive page" in page and "--" not in page and "rdlnav" not in page
 
 
 def _codes_of(out: dict) -> list[str]:

@@ -43,12 +43,19 @@ class NoEpisodes(DatasetError):
             f"(rdlnav collect), or change {option}"
         )
 
+    def finding(self) -> Finding:
+        """The same, as a warning in the training page's words."""
+        return Finding(
+            code="no_episodes",
+            message=f"no episodes match {self.selector!r}",
+            advice=f"{_COLLECT} or drive and record on the drive page, or change the "
+            f"{self.field.replace('_', ' ')} field",
+        )
+
     def page_text(self) -> str:
         """The reason in the training page's words."""
-        return (
-            f"no episodes match {self.selector!r}: {_COLLECT} or drive and record on the "
-            f"drive page, or change the {self.field.replace('_', ' ')} field"
-        )
+        f = self.finding()
+        return f"{f.message}: {f.advice}"
 
 
 @dataclass(frozen=True, kw_only=True)
