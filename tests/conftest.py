@@ -73,12 +73,17 @@ def get_json(
 
 
 def start_server(
-    *, db: Path | str, world: Path | str, home: Path, token: str | None = None
+    *,
+    db: Path | str,
+    world: Path | str,
+    home: Path,
+    token: str | None = None,
+    shipped: Path | None = None,
 ) -> tuple[subprocess.Popen, str]:
     """`rdlnav serve` in a child process on a free loopback port, once it is healthy.
 
     db: a SQLite file or a database URL; home: the folder for its models, evaluations and
-    exports (never the checkout's).
+    exports (never the checkout's); shipped: the shipped models it installs (default none).
     """
     port = free_port()
     proc = subprocess.Popen(
@@ -100,6 +105,7 @@ def start_server(
         | {
             "RDLNAV_MODELS_DIR": str(home / "models"),
             "RDLNAV_DATASETS_DIR": str(home / "datasets"),
+            "RDLNAV_SHIPPED_MODELS_DIR": str(shipped or home / "no-shipped-models"),
         }
         | ({"RDLNAV_TOKEN": token} if token else {}),
     )

@@ -21,6 +21,8 @@ class Settings(BaseSettings):
     worlds_dir: Path = PROJECT_ROOT / "worlds"
     datasets_dir: Path = PROJECT_ROOT / "datasets"
     models_dir: Path = PROJECT_ROOT / "models"
+    # Trained models that come with the project; `rdlnav serve` copies them into models_dir.
+    shipped_models_dir: Path = PROJECT_ROOT / "models" / "shipped"
     database_url: str | None = None
     # Required to serve on anything but loopback; then every request must carry it.
     token: str | None = None

@@ -46,6 +46,7 @@ from rdlnav.data import (
     refused_write,
 )
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
+from rdlnav.learning.shipped import install_shipped
 from rdlnav.live import LiveCfg, LiveSession
 from rdlnav.settings import PROJECT_ROOT, get_settings
 from rdlnav.viewer import ViewerStreamer
@@ -70,6 +71,8 @@ class AppCfg:
     token: str | None = None  # with a token, every route and WebSocket requires it (auth.py)
     # Host names the server answers to besides loopback ones ("*": any); see security.py.
     allowed_hosts: tuple[str, ...] = ()
+    # Models that come with the project, copied into the models folder at start (serve: yes).
+    shipped_dir: Path | None = None
 
 
 def create_app(cfg: AppCfg) -> FastAPI:
@@ -113,6 +116,8 @@ def _start(app: FastAPI, cfg: AppCfg) -> None:
     if interrupted:
         log.warning("episodes left recording by a dead process marked interrupted: %s", interrupted)
     models_dir = cfg.models_dir or get_settings().models_dir
+    if cfg.shipped_dir is not None:
+        install_shipped(models_dir, cfg.shipped_dir)
     stale = mark_interrupted_jobs(engine)
     if stale:
         log.warning("jobs left running by a stopped server marked interrupted: %s", stale)

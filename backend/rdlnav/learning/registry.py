@@ -78,6 +78,10 @@ class ModelRecord:
     metrics: dict[str, Any] = field(default_factory=dict)
     created_at: str = field(default_factory=lambda: datetime.now(UTC).isoformat())
     autoencoder_id: str | None = None
+    # A model that comes with the project (models/shipped/), and its model card (Markdown):
+    # the data, seed and recipe that made it and its evaluation on the Test world.
+    shipped: bool = False
+    card: str = ""
     path: str = ""
 
     def check_layout(self, layout: dict[str, Any] | None = None) -> None:
