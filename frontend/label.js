@@ -1,19 +1,59 @@
-// The labeler: episode table, timeline with tracks, scrubber, images, map, keyboard labeling.
+// The labeler: episode table, then one episode's images, map and timeline, scrubbing and
+// keyboard labelling. Drawing lives in label/draw.js.
 
 import { $, el, row, say, typing } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { mountNav } from "/static/lib/nav.js";
+import { COLORS, FAILURE_COLORS, MISMATCH, drawColour, drawMap, drawTimeline, frameAt, heat } from "/static/label/draw.js";
 
-const COLORS = { "-20": "#4fc3f7", "0": "#9e9e9e", "30": "#ff8a65" };
+// What each command means, in the order a reader meets them: a heading change in degrees.
+const MEANING = { "-20": "turn right", "0": "straight", "30": "turn left" };
+const FAILURE_NAMES = { falling: "fall", too_near_wall: "too near", too_far_wall: "too far", lost_trajectory: "lost" };
 let sort = "-id";
 let episode = null;   // the episode row
 let tracks = null;    // GET /tracks
 let expert = null;    // expert commands, when compared
 let cursor = 0;
-let sel = null;       // [start, end]
+let sel = null;       // [start, end] positions
 let anchor = null;
 let playing = null;
 let geometry = null;
+
+// -- words -----------------------------------------------------------------------------------------
+
+/** A command as the page writes it: "+30 turn left", "0 straight", "−20 turn right". */
+function named(c) {
+  const sign = c > 0 ? "+" : (c < 0 ? "−" : "");
+  const meaning = MEANING[String(c)];
+  return `${sign}${Math.abs(c)}${meaning ? " " + meaning : "°"}`;
+}
+
+/** The effective label of the frame at position i: its command, and whether it is excluded. */
+function labelOf(i) {
+  const c = tracks.command[i], rec = tracks.recorded[i];
+  const was = c === rec ? "" : ` (recorded ${named(rec)})`;
+  return `${named(c)}${was}${tracks.included[i] ? "" : ", excluded"}`;
+}
+
+function frames(start, end) { return start === end ? `frame ${start}` : `frames ${start}–${end}`; }
+
+/** What an edit does, in words. */
+function describe(e) {
+  const f = frames(e.start, e.end);
+  switch (e.kind) {
+    case "command": return `${f} labelled ${named(e.value.command)}`;
+    case "exclude": return `${f} excluded from training`;
+    case "include": return `${f} included in training`;
+    case "trim": return `episode trimmed to ${f}`;
+    case "tag": return `${f} tagged “${e.value.tag}”`;
+    default: return `${e.kind} ${f}`;
+  }
+}
+
+/** Replace the message with what was done and the current frame's effective label. */
+function report(done) { say(`${done} · frame ${tracks.index[cursor]} is now ${labelOf(cursor)}`); }
+
+function tableSay(text) { $("table-message").textContent = text; }
 
 // -- episode table -------------------------------------------------------------------------------
 
@@ -30,45 +70,71 @@ async function loadTable() {
       `${r.commands["-20"]} / ${r.commands["0"]} / ${r.commands["30"]}`]);
     tr.dataset.id = r.id;
     if (episode && episode.id === r.id) tr.className = "current";
-    const cb = el("input"); cb.type = "checkbox"; cb.className = "pick"; cb.value = r.id;
+    const cb = el("input"); cb.type = "checkbox"; cb.className = "pick"; cb.value = r.id; cb.setAttribute("aria-label", `check episode ${r.id}`);
     const td0 = el("td"); td0.appendChild(cb); tr.prepend(td0);
     tr.addEventListener("click", (e) => { if (e.target.className !== "pick") openEpisode(r); });
     body.appendChild(tr);
   }
+  const open = episode ? ` · episode ${episode.id} open` : " · click a row to open it";
+  $("episodes-summary").textContent = `${rows.length} shown${open}`;
+  if (!rows.length) body.appendChild(row(["", "no episodes here: record one on the drive page"]));
+  return rows;
 }
 
+const checked = () => [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));
+
 async function bulk(action) {
-  const ids = [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));
-  if (!ids.length) { say("select episodes with the checkboxes first"); return; }
+  const ids = checked();
+  if (!ids.length) { tableSay("check episodes in the first column first"); return; }
   try {
-    await postJSON("/api/episodes/bulk", { ids, action, value: $("bulk-value").value || null });
+    const r = await postJSON("/api/episodes/bulk", { ids, action, value: $("bulk-value").value || null });
+    tableSay(`${action}: ${r.changed} of ${ids.length} episodes changed`);
     loadTable();
-  } catch (err) { say(err.message); }
+  } catch (err) { tableSay(err.message); }
 }
 
 async function exportAs(format) {
-  const ids = [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));
+  const ids = checked();
   try {
     const r = await postJSON("/api/export", { format, ids: ids.length ? ids : null });
-    say(`exported ${r.episodes} episodes, ${r.frames} frames to ${r.path}`);
-  } catch (err) { say(err.message); }
+    tableSay(`exported ${r.episodes} episodes, ${r.frames} frames to ${r.path}`);
+  } catch (err) { tableSay(err.message); }
 }
 
 // -- one episode -----------------------------------------------------------------------------------
 
-async function openEpisode(row) {
-  episode = row;
-  $("view").hidden = $("view2").hidden = false;
-  $("ep-title").textContent = `${row.id} · ${row.world} · ${row.frames} frames`;
+async function openEpisode(r) {
+  episode = r;
   expert = null;
   $("accept-expert").disabled = true;
   sel = null; anchor = null; cursor = 0;
+  say("");
+  $("ep-title").textContent = `${r.id} · ${r.world} · ${r.frames} frames`;
+  try { geometry = await getJSON(`/api/worlds/${encodeURIComponent(r.world)}/geometry`); } catch { geometry = null; }
   await reloadTracks();
+  $("empty").hidden = true; $("editor").hidden = false;
+  $("episodes-panel").open = false;
+  showLegend(r.control_period_s);
   $("scrub").max = Math.max(0, tracks.index.length - 1);
-  try { geometry = await getJSON(`/api/worlds/${row.world}/geometry`); } catch { geometry = null; }
+  history.replaceState(null, "", `/label?episode=${r.id}`);
   setCursor(0);
   loadTable();
   $("timeline").focus();
+}
+
+function showLegend(period) {
+  const line = (title) => { const d = el("div", "", "label-legend"); d.appendChild(el("b", title)); return d; };
+  const item = (box, color, text) => {
+    const s = el("span", text, "key"), sw = el("i", "", "swatch");
+    sw.style.background = color; s.prepend(sw); box.appendChild(s);
+  };
+  const labels = line("Labels"), marks = line("Timeline");
+  for (const c of ["-20", "0", "30"]) item(labels, COLORS[c], named(Number(c)));
+  labels.appendChild(el("span", `: the robot's heading change in degrees per ${period} s control step`, "meaning"));
+  item(marks, "#000", "excluded (shaded)");
+  item(marks, MISMATCH, "expert disagrees");
+  for (const [k, color] of Object.entries(FAILURE_COLORS)) item(marks, color, FAILURE_NAMES[k]);
+  $("legend").replaceChildren(labels, marks);
 }
 
 async function reloadTracks() {
@@ -79,66 +145,25 @@ async function reloadTracks() {
     const state = e.dropped ? "dropped" : (e.undone ? "undone" : "");
     body.appendChild(row([e.id, e.kind, `${e.start}–${e.end}`, JSON.stringify(e.value), e.author || "", new Date(e.created_at).toLocaleTimeString(), state]));
   }
-  drawTimeline();
+  if (!edits.length) body.appendChild(row(["", "no edits yet: the recorded labels are in force"]));
+  redraw();
 }
 
-function x2i(x) {
-  const c = $("timeline");
-  const n = tracks.index.length;
-  return Math.max(0, Math.min(n - 1, Math.floor((x / c.clientWidth) * n)));
-}
-
-function drawTimeline() {
-  const c = $("timeline"), ctx = c.getContext("2d");
-  const w = c.width, h = c.height, n = tracks.index.length;
-  const bw = w / Math.max(n, 1);
-  ctx.clearRect(0, 0, w, h);
-  const lane = (y, hh, i, color) => { ctx.fillStyle = color; ctx.fillRect(i * bw, y, Math.max(bw, 1), hh); };
-  for (let i = 0; i < n; i++) {
-    lane(0, 30, i, COLORS[String(tracks.recorded[i])] || "#555");           // recorded
-    lane(34, 30, i, COLORS[String(tracks.command[i])] || "#555");           // effective
-    if (expert) lane(68, 20, i, expert[i] === tracks.command[i] ? (COLORS[String(expert[i])] || "#555") : "#ff1744");
-    if (!tracks.included[i]) { ctx.fillStyle = "rgba(0,0,0,0.65)"; ctx.fillRect(i * bw, 0, Math.max(bw, 1), 92); }
-    for (const [k, color] of [["falling", "#ff1744"], ["too_near_wall", "#ffea00"], ["too_far_wall", "#7c4dff"], ["lost_trajectory", "#00e676"]]) {
-      if (tracks[k][i]) lane(96 + ["falling", "too_near_wall", "too_far_wall", "lost_trajectory"].indexOf(k) * 6, 5, i, color);
-    }
-  }
-  const plot = (key, y0, hh, scale, color) => {
-    ctx.strokeStyle = color; ctx.beginPath();
-    for (let i = 0; i < n; i++) { const y = y0 + hh / 2 - (tracks[key][i] / scale) * (hh / 2); i ? ctx.lineTo(i * bw, y) : ctx.moveTo(0, y); }
-    ctx.stroke();
-  };
-  plot("roll_deg", 124, 40, 30, "#80cbc4");
-  plot("pitch_deg", 124, 40, 30, "#ce93d8");
-  plot("wall_distance_m", 168, 40, 3, "#fff59d");
-  for (const t of tracks.segment_tags) { ctx.fillStyle = "rgba(120,200,255,0.35)"; ctx.fillRect(t.start * bw, 88, (t.end - t.start + 1) * bw, 6); }
-  if (sel) { ctx.fillStyle = "rgba(255,255,255,0.18)"; ctx.fillRect(sel[0] * bw, 0, (sel[1] - sel[0] + 1) * bw, h); }
-  ctx.fillStyle = "#ffd54f"; ctx.fillRect(cursor * bw, 0, Math.max(2, bw), h);
-  ctx.fillStyle = "#aaa"; ctx.font = "11px sans-serif";
-  ctx.fillText("recorded", 4, 12); ctx.fillText("effective", 4, 46); if (expert) ctx.fillText("expert", 4, 80);
-  ctx.fillText("failures", 4, 104); ctx.fillText("roll / pitch", 4, 136); ctx.fillText("wall distance", 4, 180);
+function redraw() {
+  if (!tracks || $("editor").hidden) return;
+  drawTimeline({ tracks, expert, cursor, sel });
   $("selection").textContent = sel ? `selected ${sel[0]}–${sel[1]} (${sel[1] - sel[0] + 1} frames)` : "no selection";
+  $("cursor").textContent = `frame ${tracks.index[cursor]} · ${tracks.t[cursor].toFixed(1)} s · label ${labelOf(cursor)}`;
 }
 
 function setCursor(i) {
   cursor = Math.max(0, Math.min(tracks.index.length - 1, i));
   $("scrub").value = cursor;
   const idx = tracks.index[cursor];
-  $("cursor").textContent = `frame ${idx}, t ${tracks.t[cursor].toFixed(1)} s, command ${tracks.command[cursor]}`;
   $("img-depth").src = `/api/episodes/${episode.id}/frames/${idx}/depth.jpg`;
-  drawTimeline();
-  drawMap();
+  redraw();
+  drawMap(geometry, tracks, cursor);
   loadGrid(idx);
-}
-
-function heat(canvasId, values, lo, hi) {
-  const c = $(canvasId), ctx = c.getContext("2d");
-  const cw = c.width / 8, ch = c.height / 6;
-  for (let r = 0; r < 6; r++) for (let col = 0; col < 8; col++) {
-    const v = Math.max(0, Math.min(1, (values[r * 8 + col] - lo) / (hi - lo || 1)));
-    ctx.fillStyle = `rgb(${Math.round(255 * (1 - v))}, ${Math.round(80 + 100 * (1 - Math.abs(v - 0.5) * 2))}, ${Math.round(255 * v)})`;
-    ctx.fillRect(col * cw, r * ch, cw - 1, ch - 1);
-  }
 }
 
 async function loadGrid(idx) {
@@ -147,16 +172,7 @@ async function loadGrid(idx) {
   const g = await getJSON(`/api/episodes/${episode.id}/grid/${idx}`);
   if (loadGrid.want !== want) return;  // the cursor moved on
   const img = new Image();
-  img.onload = () => {
-    if (loadGrid.want !== want) return;
-    const ctx = $("img-rgb").getContext("2d");
-    ctx.drawImage(img, 0, 0);
-    ctx.strokeStyle = "rgba(255,255,255,0.45)";
-    for (let r = 0; r < 6; r++) for (let c = 0; c < 8; c++) {
-      if (g.guide_cells[r][c]) { ctx.fillStyle = "rgba(255,215,0,0.35)"; ctx.fillRect(c * 40, r * 40, 40, 40); }
-      ctx.strokeRect(c * 40 + 0.5, r * 40 + 0.5, 40, 40);
-    }
-  };
+  img.onload = () => { if (loadGrid.want === want) drawColour(img, g.guide_cells); };
   img.src = `/api/episodes/${episode.id}/frames/${idx}/rgb.jpg`;
   const means = g.grid.filter((_, i) => i % 2 === 0), vars = g.grid.filter((_, i) => i % 2 === 1);
   heat("grid-mean", means, 0, 1);
@@ -167,25 +183,11 @@ async function loadGrid(idx) {
   }
 }
 
-function drawMap() {
-  const c = $("map"), ctx = c.getContext("2d");
-  ctx.fillStyle = "#111"; ctx.fillRect(0, 0, c.width, c.height);
-  if (!geometry) return;
-  const [x0, x1, y0, y1] = geometry.extent;
-  const s = Math.min(c.width / (x1 - x0), c.height / (y1 - y0));
-  const P = (x, y) => [(x - x0) * s, c.height - (y - y0) * s];
-  ctx.strokeStyle = "#9e9e9e"; ctx.lineWidth = 2; ctx.beginPath();
-  geometry.route.forEach(([x, y], i) => { const [px, py] = P(x, y); i ? ctx.lineTo(px, py) : ctx.moveTo(px, py); });
-  ctx.closePath(); ctx.stroke();
-  for (const [list, color] of [[geometry.pits, "#e53935"], [geometry.holes, "#fb8c00"]]) {
-    ctx.fillStyle = color;
-    for (const p of list) { const [px, py] = P(p.x, p.y); ctx.beginPath(); ctx.arc(px, py, Math.max(1.5, p.radius * s), 0, 7); ctx.fill(); }
-  }
-  ctx.strokeStyle = "#42a5f5"; ctx.lineWidth = 1.5; ctx.beginPath();
-  tracks.x.forEach((x, i) => { const [px, py] = P(x, tracks.y[i]); (i && !tracks.reset[i]) ? ctx.lineTo(px, py) : ctx.moveTo(px, py); });
-  ctx.stroke();
-  const [cx, cy] = P(tracks.x[cursor], tracks.y[cursor]);
-  ctx.fillStyle = "#ffd54f"; ctx.beginPath(); ctx.arc(cx, cy, 4, 0, 7); ctx.fill();
+/** The user moved the cursor or the selection: the last action's message no longer applies. */
+function moveTo(i, selection) {
+  sel = selection;
+  say("");
+  setCursor(i);
 }
 
 // -- editing -----------------------------------------------------------------------------------------
@@ -194,52 +196,57 @@ async function edit(kind, extra = {}) {
   const range = sel || [cursor, cursor];
   const start = tracks.index[range[0]], end = tracks.index[range[1]];
   try {
-    await postJSON(`/api/episodes/${episode.id}/edits`, { kind, start, end, author: $("author").value || null, ...extra });
+    const e = await postJSON(`/api/episodes/${episode.id}/edits`, { kind, start, end, author: $("author").value || null, ...extra });
     await reloadTracks();
-    say(`${kind} ${start}–${end}`);
+    report(describe(e));
   } catch (err) { say(err.message); }
 }
 
 async function undoRedo(which) {
-  try { const e = await postJSON(`/api/episodes/${episode.id}/${which}`); say(`${which}: ${e.kind} ${e.start}–${e.end}`); await reloadTracks(); }
-  catch (err) { say(err.message); }
+  try {
+    const e = await postJSON(`/api/episodes/${episode.id}/${which}`);
+    await reloadTracks();
+    report(`${which === "undo" ? "undone" : "redone"}: ${describe(e)}`);
+  } catch (err) { say(err.message); }
 }
 
 async function acceptExpert() {
   if (!expert || !sel) { say("compare with the expert and select a range first"); return; }
   // Consecutive runs of one expert command become one edit each.
-  let i = sel[0];
-  while (i <= sel[1]) {
-    let j = i;
-    while (j + 1 <= sel[1] && expert[j + 1] === expert[i]) j++;
-    await postJSON(`/api/episodes/${episode.id}/edits`, { kind: "command", start: tracks.index[i], end: tracks.index[j], command: expert[i], author: $("author").value || "expert-suggestion" });
-    i = j + 1;
-  }
+  let i = sel[0], n = 0;
+  try {
+    while (i <= sel[1]) {
+      let j = i;
+      while (j + 1 <= sel[1] && expert[j + 1] === expert[i]) j++;
+      await postJSON(`/api/episodes/${episode.id}/edits`, { kind: "command", start: tracks.index[i], end: tracks.index[j], command: expert[i], author: $("author").value || "expert-suggestion" });
+      i = j + 1; n++;
+    }
+  } catch (err) { say(err.message); }
   await reloadTracks();
-  say("expert labels accepted for the selection");
+  report(`expert labels accepted for ${frames(tracks.index[sel[0]], tracks.index[sel[1]])} (${n} edits)`);
 }
 
 function onKey(e) {
-  if (!tracks || typing(e.target)) return;
+  if (!tracks || $("editor").hidden || typing(e.target)) return;
   const k = e.key;
   if ((e.ctrlKey || e.metaKey) && (k === "z" || k === "Z")) { e.preventDefault(); undoRedo(e.shiftKey ? "redo" : "undo"); return; }
   if ((e.ctrlKey || e.metaKey) && (k === "y" || k === "Y")) { e.preventDefault(); undoRedo("redo"); return; }
   if (e.shiftKey && (k === "ArrowLeft" || k === "ArrowRight")) {
     e.preventDefault();
     if (anchor === null) anchor = cursor;
-    setCursor(cursor + (k === "ArrowRight" ? 1 : -1));
-    sel = [Math.min(anchor, cursor), Math.max(anchor, cursor)];
-    drawTimeline();
+    const i = Math.max(0, Math.min(tracks.index.length - 1, cursor + (k === "ArrowRight" ? 1 : -1)));
+    moveTo(i, [Math.min(anchor, i), Math.max(anchor, i)]);
     return;
   }
   const command = { "1": 30, "2": 0, "3": -20, ArrowLeft: 30, ArrowDown: 0, ArrowRight: -20 }[k];
   if (command !== undefined && (sel || !k.startsWith("Arrow"))) { e.preventDefault(); edit("command", { command }); return; }
-  if (k === "ArrowLeft" || k === "ArrowRight") { e.preventDefault(); anchor = null; sel = null; setCursor(cursor + (k === "ArrowRight" ? 1 : -1)); return; }
+  if (k === "ArrowLeft" || k === "ArrowRight") { e.preventDefault(); anchor = null; moveTo(cursor + (k === "ArrowRight" ? 1 : -1), null); return; }
   if (k === "x" || k === "X") edit("exclude");
   else if (k === "i" || k === "I") edit("include");
   else if (k === "t" || k === "T") { if (sel) edit("trim"); else say("select the frames to keep first"); }
   else if (k === "g" || k === "G") { if ($("seg-tag").value) edit("tag", { tag: $("seg-tag").value }); else $("seg-tag").focus(); }
   else if (k === " ") { e.preventDefault(); togglePlay(); }
+  else if (k === "Escape") { anchor = null; moveTo(cursor, null); }
 }
 
 function togglePlay() {
@@ -248,32 +255,36 @@ function togglePlay() {
   playing = setInterval(() => {
     if (cursor >= tracks.index.length - 1) { togglePlay(); return; }
     setCursor(cursor + 1);
-  }, 400 / Number($("speed").value));
+  }, 1000 * episode.control_period_s / Number($("speed").value));
 }
 
 // -- wiring ------------------------------------------------------------------------------------------
 
 let dragging = false;
 $("timeline").addEventListener("mousedown", (e) => {
-  const i = x2i(e.offsetX);
-  if (e.shiftKey && anchor !== null) { sel = [Math.min(anchor, i), Math.max(anchor, i)]; setCursor(i); return; }
-  dragging = true; anchor = i; sel = null; setCursor(i);
+  const i = frameAt(e.offsetX, tracks.index.length);
+  if (e.shiftKey && anchor !== null) { moveTo(i, [Math.min(anchor, i), Math.max(anchor, i)]); return; }
+  dragging = true; anchor = i; moveTo(i, null);
 });
 $("timeline").addEventListener("mousemove", (e) => {
   if (!dragging) return;
-  const i = x2i(e.offsetX);
-  sel = i === anchor ? null : [Math.min(anchor, i), Math.max(anchor, i)];
-  setCursor(i);
+  const i = frameAt(e.offsetX, tracks.index.length);
+  moveTo(i, i === anchor ? null : [Math.min(anchor, i), Math.max(anchor, i)]);
 });
 window.addEventListener("mouseup", () => { dragging = false; });
 window.addEventListener("keydown", onKey);
-$("scrub").addEventListener("input", (e) => setCursor(Number(e.target.value)));
+window.addEventListener("resize", redraw);
+$("scrub").addEventListener("input", (e) => moveTo(Number(e.target.value), sel));
 $("play").addEventListener("click", togglePlay);
 $("undo").addEventListener("click", () => undoRedo("undo"));
 $("redo").addEventListener("click", () => undoRedo("redo"));
 $("compare").addEventListener("click", async () => {
-  try { expert = (await getJSON(`/api/episodes/${episode.id}/expert`)).command; $("accept-expert").disabled = false; drawTimeline(); }
-  catch (err) { say(err.message); }
+  try {
+    expert = (await getJSON(`/api/episodes/${episode.id}/expert`)).command;
+    $("accept-expert").disabled = false; redraw();
+    const differ = expert.filter((c, i) => c !== tracks.command[i]).length;
+    report(`the expert disagrees on ${differ} of ${expert.length} frames (red on the expert track)`);
+  } catch (err) { say(err.message); }
 });
 $("accept-expert").addEventListener("click", acceptExpert);
 $("replay").addEventListener("click", async () => {
@@ -290,11 +301,10 @@ for (const id of ["f-world", "f-tag", "f-split", "f-status", "f-deleted"]) $(id)
 for (const th of document.querySelectorAll("th[data-sort]")) th.addEventListener("click", () => { sort = sort === th.dataset.sort ? `-${th.dataset.sort}` : th.dataset.sort; loadTable(); });
 
 mountNav();
-loadTable().then(async () => {
+loadTable().then(async (shown) => {
   const want = new URLSearchParams(location.search).get("episode");
-  if (want) {
-    const rows = await getJSON("/api/episodes/table");
-    const row = rows.find((r) => String(r.id) === want);
-    if (row) openEpisode(row);
-  }
-});
+  if (!want) return;
+  const found = shown.find((r) => String(r.id) === want) || (await getJSON("/api/episodes/table")).find((r) => String(r.id) === want);
+  if (found) openEpisode(found);
+  else tableSay(`episode ${want} is not in the table: pick another`);
+}).catch((err) => tableSay(err.message));

@@ -34,15 +34,18 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
             )
             page.keyboard.press("1")  # +30 for frames 3..7
             page.wait_for_function(
-                "document.querySelector('#message').textContent === 'command 3–7'"
+                "document.querySelector('#message').textContent"
+                ".startsWith('frames 3–7 labelled +30 turn left')"
             )
             page.keyboard.press("x")  # exclude the same range
             page.wait_for_function(
-                "document.querySelector('#message').textContent === 'exclude 3–7'"
+                "document.querySelector('#message').textContent"
+                ".startsWith('frames 3–7 excluded from training')"
             )
             page.keyboard.press("Control+z")  # undo the exclusion
             page.wait_for_function(
-                "document.querySelector('#message').textContent.startsWith('undo: exclude')"
+                "document.querySelector('#message').textContent"
+                ".startsWith('undone: frames 3–7 excluded')"
             )
             browser.close()
         tracks = get_json(f"{base}/api/episodes/1/tracks")

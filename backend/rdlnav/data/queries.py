@@ -76,6 +76,7 @@ class EpisodeRow(BaseModel):
     operator: str | None
     started_at: str
     duration_s: float  # simulated time: frames x control period
+    control_period_s: float  # seconds per frame (one control step)
     frames: int
     status: str
     tags: list[str]
@@ -148,6 +149,7 @@ def _row(ep: Episode, counts: list[int], commands: Sequence[float]) -> EpisodeRo
         operator=ep.operator,
         started_at=ep.started_at.isoformat(),
         duration_s=ep.frames * ep.control_period_s,
+        control_period_s=ep.control_period_s,
         frames=ep.frames,
         status=ep.status,
         tags=ep.tags,
