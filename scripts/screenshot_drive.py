@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -68,26 +69,35 @@ def _serve(home: Path) -> tuple[subprocess.Popen, str]:
     }
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 120
+    try:
+        _wait_healthy(proc, base, timeout_s=120)
+    except BaseException:
+        proc.kill()
+        raise
+    return proc, base
+
+
+def _wait_healthy(proc: subprocess.Popen, base: str, *, timeout_s: float) -> None:
+    """Return once the server reports a running simulation; SystemExit if it never does."""
+    deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             raise SystemExit(f"rdlnav serve exited with code {proc.returncode}")
         try:
             if _call(f"{base}/api/health")["simulation"]:
-                return proc, base
+                return
         except OSError:
             time.sleep(0.5)
-    proc.kill()
-    raise SystemExit("rdlnav serve did not become healthy in 120 s")
+    raise SystemExit(f"rdlnav serve did not become healthy in {timeout_s:.0f} s")
 
 
-def _dismiss_notice(page: Page) -> None:
+def _dismiss_notice(page: Page, *, timeout_ms: int) -> None:
     """Close the 3D view's "software WebGL" notice, which a GPU-less browser always shows."""
     close = page.frame_locator("#viser").locator(
         "#webgl-software-rendering .mantine-Notification-closeButton"
     )
     try:
-        close.click(timeout=10_000)
+        close.click(timeout=timeout_ms)
     except PlaywrightError:
         pass  # no notice: the browser rendered with a GPU
 
@@ -98,8 +108,9 @@ def _shoot(page: Page, base: str, out: Path) -> None:
     page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=60_000)
     for canvas in ("cam-rgb", "cam-depth"):
         page.wait_for_function(f"({_DRAWN})('{canvas}')", timeout=60_000)
-    _dismiss_notice(page)
-    page.wait_for_timeout(6000)  # the robot drives on; the 3D view follows and settles
+    _dismiss_notice(page, timeout_ms=10_000)
+    page.wait_for_timeout(8000)  # the robot drives on; the 3D view follows and settles
+    _dismiss_notice(page, timeout_ms=1000)  # in case it appeared late
     out.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(out))
 
@@ -109,6 +120,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "drive.png")
     args = parser.parse_args()
+    # A SIGTERM (from `timeout`, say) unwinds through the `finally` below, so that the server
+    # this script started stops with it.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     with tempfile.TemporaryDirectory(prefix="rdlnav-shot-") as tmp:
         proc, base = _serve(Path(tmp))
         try:
