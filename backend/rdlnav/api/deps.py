@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path as FilePath
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Path, Query, Request
-from pydantic import Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 from sqlalchemy import Engine
 from sqlmodel import Session
 
@@ -17,6 +17,7 @@ from rdlnav.live import LiveSession
 
 __all__ = [
     "MAX_ROW_ID",
+    "Body",
     "DbDep",
     "EngineDep",
     "ExecutorDep",
@@ -26,7 +27,9 @@ __all__ = [
     "RowId",
     "RowIdItem",
     "RowIdQuery",
+    "Text",
     "get_episode",
+    "no_nul",
 ]
 
 # Ids and frame indexes are INTEGER columns, 32-bit on PostgreSQL (64 on SQLite): a larger
@@ -37,6 +40,30 @@ RowId = Annotated[int, Path(ge=1, le=MAX_ROW_ID)]
 FrameIndex = Annotated[int, Path(ge=0, le=MAX_ROW_ID)]
 RowIdQuery = Annotated[int, Query(ge=0, le=MAX_ROW_ID)]
 RowIdItem = Annotated[int, Field(ge=1, le=MAX_ROW_ID)]
+
+
+def no_nul(text: str) -> str:
+    """`text`, unless it holds a NUL character, which no PostgreSQL text column stores."""
+    if "\x00" in text:
+        raise ValueError("text may not contain a NUL character (\\x00)")
+    return text
+
+
+Text = Annotated[str, AfterValidator(no_nul)]  # a query parameter or field the database keeps
+
+
+class Body(BaseModel):
+    """A request body: an unknown field is refused, and so is text holding a NUL character."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    @field_validator("*")
+    @classmethod
+    def _no_nul(cls, value: Any) -> Any:
+        for text in value if isinstance(value, list) else [value]:
+            if isinstance(text, str):
+                no_nul(text)
+        return value
 
 
 def _live(request: Request) -> LiveSession:

@@ -6,7 +6,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from rdlnav.api.deps import MAX_ROW_ID, RowIdItem
+from rdlnav.api.deps import MAX_ROW_ID, Body, RowIdItem
 from rdlnav.data import EpisodePublic, LabelEdit
 from rdlnav.data.queries import BulkAction, EpisodeRow
 
@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 
-class _In(BaseModel):
+class _In(Body):
     model_config = ConfigDict(extra="forbid")
 
 

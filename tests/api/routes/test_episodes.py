@@ -54,3 +54,27 @@ def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, 
     ]
     nearest = dist.index(min(dist))
     assert min(dist) < 0.1 and 1 <= nearest <= 5, "about 2.5 recorded frames a second"
+
+
+def test_text_with_a_nul_character_is_refused_naming_the_field(
+    lab: tuple[TestClient, str],
+) -> None:
+    """PostgreSQL's text columns cannot store a NUL: it would be a 500 there, so every engine
+    refuses it as input."""
+    client, _ = lab
+    nul = "a\x00b"
+    r = client.get("/api/episodes/table", params={"world": nul})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", "world"], r.text
+    for path, body, field in [
+        ("/api/episodes/bulk", {"ids": [1], "action": "tag", "value": nul}, "value"),
+        ("/api/episodes/1/edits", {"kind": "tag", "start": 0, "end": 1, "tag": nul}, "tag"),
+        ("/api/episodes/1/edits", {"kind": "trim", "start": 0, "end": 1, "author": nul}, "author"),
+        ("/api/recording/start", {"notes": nul}, "notes"),
+        ("/api/recording/start", {"tags": ["ok", nul]}, "tags"),
+        ("/api/jobs", {"kind": "eval", "model": "expert", "world": "tiny", "group": nul}, "group"),
+    ]:
+        r = client.post(path, json=body)
+        assert r.status_code == 422, (path, r.text)
+        assert r.json()["detail"][0]["loc"][-1] == field and "NUL" in r.text, r.text
+    assert client.get("/api/episodes/table").json()[0]["tags"] == ["random"], "nothing changed"
+    assert client.get("/api/jobs").json() == []

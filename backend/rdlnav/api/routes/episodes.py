@@ -8,7 +8,7 @@ from pathlib import Path
 from fastapi import APIRouter, HTTPException, Request
 
 from rdlnav.api.commands import run_command
-from rdlnav.api.deps import DbDep, EngineDep, RowId, get_episode
+from rdlnav.api.deps import DbDep, EngineDep, RowId, Text, get_episode
 from rdlnav.api.schemas import (
     BulkDone,
     BulkRequest,
@@ -49,10 +49,10 @@ def episodes(db: DbDep, limit: int = 200) -> list[EpisodePublic]:
 @router.get("/episodes/table")
 def table(
     db: DbDep,
-    world: str | None = None,
-    status: str | None = None,
-    tag: str | None = None,
-    split: str | None = None,
+    world: Text | None = None,
+    status: Text | None = None,
+    tag: Text | None = None,
+    split: Text | None = None,
     deleted: bool = False,
     sort: EpisodeSort = "-id",
 ) -> list[EpisodeRow]:

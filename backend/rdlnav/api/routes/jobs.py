@@ -11,11 +11,19 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import StreamingResponse
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import Discriminator, Field, Tag
 from sqlalchemy import Engine
 from sqlmodel import Session
 
-from rdlnav.api.deps import DbDep, EngineDep, ExecutorDep, ModelsDirDep, RowId, RowIdQuery
+from rdlnav.api.deps import (
+    Body,
+    DbDep,
+    EngineDep,
+    ExecutorDep,
+    ModelsDirDep,
+    RowId,
+    RowIdQuery,
+)
 from rdlnav.control import OutputMode
 from rdlnav.data import JOB_ACTIVE, Job, JobPublic, queries
 from rdlnav.evaluation import resolve_model
@@ -32,10 +40,9 @@ router = APIRouter(prefix="/api")
 _DEFAULTS = TrainCfg()
 
 
-class TrainRequest(BaseModel):
+class TrainRequest(Body):
     """A training job; unset values take the paper's defaults (GET /api/training/defaults)."""
 
-    model_config = ConfigDict(extra="forbid")
     kind: Literal["train"] = "train"
     controller: ControllerKind = _DEFAULTS.controller
     episodes: str | None = Field(
@@ -49,10 +56,9 @@ class TrainRequest(BaseModel):
     output_mode: OutputMode = _DEFAULTS.output_mode
 
 
-class EvalRequest(BaseModel):
+class EvalRequest(Body):
     """An evaluation job: the paper's protocol on one world (see `rdlnav eval`)."""
 
-    model_config = ConfigDict(extra="forbid")
     kind: Literal["eval"]
     model: str = Field(min_length=1, max_length=200, description="expert or a model id")
     world: str = Field(default="test", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
