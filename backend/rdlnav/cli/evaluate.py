@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     ev.set_defaults(func=_eval)
     rp = sub.add_parser(
         "reproduce",
-        help="the paper's experiment end to end: data, 5 seeds x 3 controllers, Table I",
+        help="the paper's experiment end to end: data, 5 seeds per controller, Table I",
     )
     rp.add_argument("--quick", action="store_true", help="a small version (minutes, for CI)")
     rp.add_argument("--out", default=None, help="a new folder (default reproduce/<time>)")

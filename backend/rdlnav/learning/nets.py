@@ -141,7 +141,7 @@ class MLPLSTMCfg:
     `output="classes"` is the paper's baseline (section 4: "in the output layer, each
     combination of actions in the task has one unit"): one logit per command of {-20, 0, +30},
     cross-entropy, the most likely command drives. `"regression"` is one linear unit trained
-    like RDL's, kept for comparison (and for models trained before the choice existed).
+    like RDL's, kept for comparison (and for models saved with it).
     """
 
     output: Literal["classes", "regression"] = "classes"

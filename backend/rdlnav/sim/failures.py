@@ -5,8 +5,8 @@ Thresholds come from the world file's [failures] table (defaults in world/spec.p
 - lost_trajectory: more than `lost_after_steps` consecutive no_visible_trajectory steps.
 - falling: |roll| or |pitch| beyond `tilt_deg` (IMU), or the axle more than `fall_depth_m`
   below where the undisturbed ground would hold it (the robot is down in a pit).
-- too_near_wall: the robot's centre closer to the wall than `near_m`; with the default 0.75 m
-  the robot's right side (half width 0.25 m) is over the guideline, which lies 0.45 m out.
+- too_near_wall: the robot's centre closer to the wall than `near_m`; with the default 0.7 m
+  the robot's right side (half width 0.25 m) reaches the guideline, which lies 0.45 m out.
 - too_far_wall: farther from the wall than `far_m`.
 Each flag counts once per control step in which it holds. A fall or a lost trajectory makes the
 supervisor put the robot back on the route, so each of those counts once per event.

@@ -1,0 +1,102 @@
+"""Make the models that come with the project from a full `rdlnav reproduce` folder.
+
+For each of the paper's three controllers, the seed whose model has the lowest validation
+error on the Train world's validation episodes is shipped (never chosen by Test-world
+numbers), with the autoencoder it was trained on. Each gets a model card: its data, seed and
+recipe, and its evaluation on the Test world beside the 5-seed mean.
+
+    .venv/bin/python scripts/ship_models.py reproduce/FOLDER [--out models/shipped]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+from rdlnav.learning.kinds import KINDS, PAPER_KINDS
+from rdlnav.learning.registry import load_record
+
+ROWS = {
+    "falling": "falls",
+    "too_near_wall": "too near to wall (steps)",
+    "lost_trajectory": "lost trajectory",
+    "too_far_wall": "too far from wall (steps)",
+    "no_visible_trajectory": "no visible trajectory (steps)",
+}
+
+
+def _choose(doc: dict[str, Any], kind: str) -> dict[str, Any]:
+    """The kind's model with the lowest validation MSE (Train world), ties to the lower seed."""
+    models = [m for m in doc["models"] if m["controller"] == kind]
+    return min(models, key=lambda m: (m["metrics"]["val_mse"], m["seed"]))
+
+
+def _card(doc: dict[str, Any], chosen: dict[str, Any], commit: str) -> str:
+    kind, seed = chosen["controller"], chosen["seed"]
+    runs = doc["controllers"][kind]["runs"]
+    run = next(r for r in runs if r["model_id"] == chosen["model_id"])
+    mean, std = doc["controllers"][kind]["mean"], doc["controllers"][kind]["std"]
+    data, cfg, m = doc["data"], doc["config"], chosen["metrics"]
+    lines = [
+        f"# {KINDS[kind].label} ({kind}), seed {seed}",
+        "",
+        f"{KINDS[kind].help}. Made by `rdlnav reproduce` (commit {commit}) and shipped by "
+        "`scripts/ship_models.py`, which takes, of the 5 seeds, the one with the lowest "
+        "validation error on the Train world's validation episodes (never by Test numbers).",
+        "",
+        f"- Data: {data['demo_frames']} frames in {data['demo_episodes']} episodes of the noisy "
+        f"expert (noise {cfg['noise']}) on the {cfg['train_world']} world, and "
+        f"{data['random_frames']} random-walk frames for the autoencoder.",
+        f"- Training: {m['train_frames']} frames in {m['train_episodes']} episodes; validation "
+        f"{m['val_frames']} frames in {m['val_episodes']} episodes: MSE {m['val_mse']:.1f} deg^2, "
+        f"command accuracy {100 * m['val_command_accuracy']:.0f}%.",
+        f"- Test world, one run of {run['steps']} control steps from start {run['start']}:",
+        "",
+        "| failure | this model | all 5 seeds (mean ± std) |",
+        "|---|---|---|",
+    ]
+    for key, label in ROWS.items():
+        lines.append(
+            f"| {label} | {run['failures'][key]} | {mean[key]:.1f} ± {std[key]:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _ship(src: Path, out: Path, card: str | None) -> None:
+    target = out / src.name
+    if target.exists():
+        shutil.rmtree(target)
+    shutil.copytree(src, target)
+    meta = json.loads((target / "model.json").read_text())
+    meta["shipped"], meta["card"] = True, card or ""
+    (target / "model.json").write_text(json.dumps(meta, indent=2))
+
+
+def main() -> None:
+    """Ship the chosen models of a reproduction folder."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folder", type=Path, help="a full `rdlnav reproduce` output folder")
+    p.add_argument("--out", type=Path, default=Path("models/shipped"))
+    args = p.parse_args()
+    doc = json.loads((args.folder / "results.json").read_text())
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    models = args.folder / "models"
+    args.out.mkdir(parents=True, exist_ok=True)
+    for kind in PAPER_KINDS:
+        chosen = _choose(doc, kind)
+        _ship(models / chosen["model_id"], args.out, _card(doc, chosen, commit))
+        ae = load_record(chosen["model_id"], models).autoencoder_id
+        if ae:
+            _ship(models / ae, args.out, None)
+        also = f" and {ae}" if ae else ""
+        print(f"shipped {chosen['model_id']} (seed {chosen['seed']}){also}")
+
+
+if __name__ == "__main__":
+    main()
