@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import pytest
 
 from rdlnav.cli.progress import Progress
@@ -24,3 +26,36 @@ def test_every_update_once_the_interval_is_zero(capsys: pytest.CaptureFixture) -
         "run: 1/4 steps (25%)",
         "run: 2/4 steps (50%)",
     ]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_a_terminal_gets_a_bar_with_rate_and_time_left() -> None:
+    out = _Terminal()
+    progress = Progress("collect", 50, stream=out)
+    assert progress.bar
+    for done in range(0, 51, 10):
+        progress.update(done, note="loss 0.5")
+    text = out.getvalue()
+    assert "collect" in text and "50/50" in text and "steps/s" in text
+    assert "<" in text, "tqdm shows elapsed<remaining"
+    assert "loss 0.5" in text
+    assert not progress.bar, "the bar ends with the work"
+
+
+def test_lines_above_the_bar_and_without_one() -> None:
+    term, plain = _Terminal(), io.StringIO()
+    Progress("eval", 2, unit="runs", stream=term).write("eval: run 0 ...")
+    Progress("eval", 2, unit="runs", stream=plain).write("eval: run 0 ...")
+    assert "eval: run 0 ..." in term.getvalue()
+    assert plain.getvalue() == "eval: run 0 ...\n"
+
+
+def test_a_pipe_keeps_plain_lines_with_the_unit() -> None:
+    out = io.StringIO()
+    Progress("train", 4, unit="epochs", every_s=0, stream=out).update(2, note="loss 1")
+    assert out.getvalue().startswith("train: 2/4 epochs (50%), ")
+    assert out.getvalue().rstrip().endswith("s left, loss 1")

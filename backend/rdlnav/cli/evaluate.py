@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from rdlnav.cli.args import add_json, add_mode, add_world, fail, positive_int
+from rdlnav.cli.progress import Progress
 
 __all__ = ["register"]
 
@@ -41,16 +42,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     rp.set_defaults(func=_reproduce)
 
 
-def _print_run(run: dict[str, Any]) -> None:
+def _run_line(run: dict[str, Any]) -> str:
     f = run["failures"]
-    print(
+    return (
         f"eval: run {run['run']} (start {run['start']}): {run['steps']} steps, "
         f"{run['distance_m']:.0f} m, {run['pits_met']} pits met, falls {f['falling']}, "
         f"lost {f['lost_trajectory']}, "
-        f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s",
-        file=sys.stderr,
-        flush=True,
+        f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s"
     )
+
+
+def _run_printer(runs: int) -> Callable[[dict[str, Any]], None]:
+    """One line per finished run, and on a terminal a bar over the runs."""
+    progress = Progress("eval", runs, unit="runs")
+    done = 0
+
+    def on_run(run: dict[str, Any]) -> None:
+        nonlocal done
+        done += 1
+        progress.write(_run_line(run))
+        if progress.bar:
+            progress.update(done)
+
+    return on_run
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -71,7 +85,7 @@ def _eval(args: argparse.Namespace) -> int:
         workers=args.workers,
         out_dir=Path(args.out) if args.out else None,
         group=args.group,
-        on_run=_print_run,
+        on_run=_run_printer(args.runs),
     )
     print(
         f"{record.controller} {record.model} on {record.world}: "

@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 from rdlnav.cli.args import add_db, add_json, add_mode, database, positive_int
+from rdlnav.cli.progress import Progress
 from rdlnav.learning.kinds import CONTROLLER_KINDS, KINDS
 
 __all__ = ["register"]
@@ -46,17 +47,46 @@ def register(sub: argparse._SubParsersAction) -> None:
     tr.set_defaults(func=_train)
 
 
-def _print_progress(event: dict[str, Any]) -> None:
-    if "log" in event:
-        print(f"train: {event['log']}", file=sys.stderr, flush=True)
-    elif "epoch" in event:
-        val = f", val {event['val_loss']:.4g}" if event.get("val_loss") is not None else ""
-        print(
-            f"train: {event['phase']} epoch {event['epoch']}/{event['epochs']}: loss "
-            f"{event['loss']:.4g}{val}",
-            file=sys.stderr,
-            flush=True,
-        )
+def _epoch_line(event: dict[str, Any]) -> str:
+    val = f", val {event['val_loss']:.4g}" if event.get("val_loss") is not None else ""
+    return f"loss {event['loss']:.4g}{val}"
+
+
+class _TrainProgress:
+    """Training events on stderr: a bar per phase on a terminal, else one line an epoch."""
+
+    def __init__(self) -> None:
+        self.phase: str | None = None
+        self.bar: Progress | None = None
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        if "log" in event:
+            self._line(f"train: {event['log']}")
+        elif "epoch" in event and not sys.stderr.isatty():
+            print(
+                f"train: {event['phase']} epoch {event['epoch']}/{event['epochs']}: "
+                + _epoch_line(event),
+                file=sys.stderr,
+                flush=True,
+            )
+        elif "epoch" in event:
+            if event["phase"] != self.phase or self.bar is None:
+                self.close()
+                self.phase = event["phase"]
+                self.bar = Progress(f"train {self.phase}", event["epochs"], unit="epochs")
+            self.bar.update(event["epoch"], note=_epoch_line(event))
+
+    def _line(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.write(text)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """End the current phase's bar."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -78,7 +108,11 @@ def _train(args: argparse.Namespace) -> int:
     )
     engine = make_engine(database(args))
     models_dir = get_settings().models_dir
-    record = train(cfg, engine=engine, models_dir=models_dir, progress=_print_progress)
+    progress = _TrainProgress()
+    try:
+        record = train(cfg, engine=engine, models_dir=models_dir, progress=progress)
+    finally:
+        progress.close()
     if args.json:
         out = {"model_id": record.id, "controller": record.kind, "path": record.path}
         print(json.dumps(out | {"metrics": record.metrics}))
