@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import os
 import signal
 import threading
 import time
+from collections import deque
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -27,6 +29,7 @@ from sqlmodel import Session, select
 
 from rdlnav.data import JOB_ACTIVE, Job
 from rdlnav.jobs.worker import worker_main
+from rdlnav.settings import get_settings
 
 __all__ = ["LocalExecutor", "mark_interrupted_jobs"]
 
@@ -107,13 +110,24 @@ def _took(job: Job) -> str:
     return f" after {(end - start).total_seconds():.1f} s"
 
 
-class LocalExecutor:
-    """Runs jobs in local worker processes."""
+def _default_max_running() -> int:
+    """Local workers at once: half the cores (the live simulation and the server keep the
+    rest), at least two."""
+    return max(2, (os.cpu_count() or 2) // 2)
 
-    def __init__(self, engine: Engine, *, db_url: str, models_dir: Path) -> None:
+
+class LocalExecutor:
+    """Runs jobs in local worker processes, at most `max_running` at once (the others wait,
+    queued, in the order they came); on a Ray cluster, Ray schedules them."""
+
+    def __init__(
+        self, engine: Engine, *, db_url: str, models_dir: Path, max_running: int | None = None
+    ) -> None:
         self.engine, self.db_url, self.models_dir = engine, db_url, models_dir
+        self.max_running = max_running or _default_max_running()
         self._ctx = mp.get_context("spawn")
         self._procs: dict[int, Any] = {}
+        self._queued: deque[int] = deque()
         self._cancel_at: dict[int, float] = {}
         self._seen: dict[int, str] = {}  # the state of each watched job last logged
         self._lock = threading.Lock()
@@ -138,21 +152,42 @@ class LocalExecutor:
             log.info("job %s interrupted: the server stopped", job_id)
 
     def submit(self, *, kind: str, params: dict[str, Any]) -> Job:
-        """Create a job row and start its worker."""
+        """Create a job row and start its worker, or queue it while `max_running` run."""
         with Session(self.engine) as s:
             job = Job(kind=kind, params=params)
             s.add(job)
             s.commit()
             s.refresh(job)
         self._log_state(job)
-        proc = self._launch(job.id)
         with self._lock:
-            self._procs[job.id] = proc
+            self._queued.append(job.id)
+        self._start_queued()
         return job
 
-    def _launch(self, job_id: int) -> Any:
-        from rdlnav.settings import get_settings
+    def _start_queued(self) -> None:
+        """Start the oldest queued jobs while fewer than `max_running` workers run."""
+        ray = bool(get_settings().ray_address)
+        with self._lock:
+            while self._queued and (ray or len(self._procs) < self.max_running):
+                job_id = self._queued.popleft()
+                try:
+                    self._procs[job_id] = self._launch(job_id)
+                except Exception as e:  # noqa: BLE001 (the job says why it never ran)
+                    log.exception("job %s could not start", job_id)
+                    self._fail(job_id, f"the worker could not start: {type(e).__name__}: {e}")
 
+    def _fail(self, job_id: int, reason: str) -> None:
+        with Session(self.engine) as s:
+            job = s.get(Job, job_id)
+            if job is None:
+                return
+            job.status, job.error, job.finished_at = "failed", reason[:500], datetime.now(UTC)
+            s.add(job)
+            s.commit()
+            s.refresh(job)
+            self._log_state(job)
+
+    def _launch(self, job_id: int) -> Any:
         address = get_settings().ray_address
         if address:  # the job is a task on the Ray cluster; it reports through the job row
             import ray
@@ -172,15 +207,28 @@ class LocalExecutor:
         return proc
 
     def cancel(self, job_id: int) -> None:
-        """Ask a job to stop; its worker is terminated if it has not stopped within 5 s."""
+        """Ask a job to stop: a queued one never starts; a running worker is terminated if it
+        has not stopped within 5 s."""
+        with self._lock:
+            waiting = job_id in self._queued
+            if waiting:
+                self._queued.remove(job_id)
         with Session(self.engine) as s:
             job = s.get(Job, job_id)
             if job is None or job.status not in JOB_ACTIVE:
                 return
             job.cancel_requested = True
+            if waiting:
+                job.status, job.error = "cancelled", "cancelled by the user"
+                job.finished_at = datetime.now(UTC)
             s.add(job)
             s.commit()
-        self._cancel_at[job_id] = time.monotonic()
+            s.refresh(job)
+            if waiting:
+                self._log_state(job)
+                self._seen.pop(job_id, None)
+        if not waiting:
+            self._cancel_at[job_id] = time.monotonic()
 
     def _watch(self) -> None:
         while not self._stop.wait(0.3):
@@ -191,6 +239,10 @@ class LocalExecutor:
                     self._check(job_id, proc)
                 except Exception:  # the watch outlives any one bad check
                     log.exception("job %s check failed", job_id)
+            try:
+                self._start_queued()
+            except Exception:  # a worker that cannot start leaves the others watched
+                log.exception("a queued job could not start")
 
     def _log_state(self, job: Job) -> None:
         """One log line when a job's state differs from the one last logged."""

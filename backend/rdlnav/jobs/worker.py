@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import time
 import traceback
+from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -207,7 +208,8 @@ def _collected(metrics: dict[str, Any]) -> str:
     )
 
 
-_RUNS = {"eval": _run_eval, "collect": _run_collect}
+Run = Callable[[dict[str, Any], _Reporter, Engine, Path], JobOutcome]
+_RUNS: dict[str, Run] = {"eval": _run_eval, "collect": _run_collect}  # any other: training
 
 
 def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:
@@ -248,48 +250,41 @@ def _page_words(e: Exception) -> str:
     return e.page_text() if isinstance(e, NoEpisodes) else str(e)
 
 
-def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
-    """Entry point of a worker process: run job `job_id` (training, evaluation or collection)
-    to its end."""
+def _ended(
+    run: Run, params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
+) -> dict[str, Any]:
+    """Run the job; the fields of its row once it has ended: how, and why."""
     from rdlnav.jobs.collect import CollectStopped
     from rdlnav.learning import Cancelled
 
+    cancelled = {"status": "cancelled", "error": "cancelled by the user"}
+    try:
+        metrics, result = run(params, report, engine, models_dir)
+    except CollectStopped as stop:  # what was recorded stays, and the job lists it
+        metrics, result = stop.outcome
+        report({"phase": "collect", "log": "cancelled: " + _collected(metrics)})
+        return cancelled | {"metrics": metrics, "result": result}
+    except Cancelled:
+        return cancelled
+    except _refusals() as e:
+        reason = _page_words(e)
+        report({"phase": "error", "log": reason})
+        return {"status": "failed", "error": reason}
+    except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
+        report({"phase": "error", "log": traceback.format_exc(limit=5)})
+        return {"status": "failed", "error": f"{type(e).__name__}: {e}"}
+    if "warnings" in metrics:
+        result = result | {"warnings": metrics["warnings"]}
+    done = {"status": "succeeded", "progress": 1.0, "eta_s": 0.0}
+    return done | {"metrics": metrics, "result": result}
+
+
+def worker_main(job_id: int, db_url: str, models_dir: str) -> None:
+    """Entry point of a worker process: run job `job_id` (training, evaluation or collection)
+    to its end."""
     engine = make_engine(db_url)
     kind, params = _start(engine, job_id)
     report = _Reporter(engine, job_id)
     run = _RUNS.get(kind, _run_train)
-    try:
-        metrics, result = run(params, report, engine, Path(models_dir))
-    except CollectStopped as stop:
-        metrics, result = stop.outcome
-        report({"phase": "collect", "log": "cancelled: " + _collected(metrics)})
-        _finish(
-            engine,
-            job_id,
-            status="cancelled",
-            error="cancelled by the user",
-            metrics=metrics,
-            result=result,
-        )
-    except Cancelled:
-        _finish(engine, job_id, status="cancelled", error="cancelled by the user")
-    except _refusals() as e:
-        reason = _page_words(e)
-        report({"phase": "error", "log": reason})
-        _finish(engine, job_id, status="failed", error=reason)
-    except Exception as e:  # noqa: BLE001 (every failure becomes the job's stated reason)
-        report({"phase": "error", "log": traceback.format_exc(limit=5)})
-        _finish(engine, job_id, status="failed", error=f"{type(e).__name__}: {e}")
-    else:
-        if "warnings" in metrics:
-            result = result | {"warnings": metrics["warnings"]}
-        _finish(
-            engine,
-            job_id,
-            status="succeeded",
-            progress=1.0,
-            eta_s=0.0,
-            metrics=metrics,
-            result=result,
-        )
+    _finish(engine, job_id, **_ended(run, params, report, engine, Path(models_dir)))
     engine.dispose()
