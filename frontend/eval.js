@@ -12,7 +12,7 @@ const panel = jobPanel({
   keep: (j) => j.kind === "eval",
   title: (job) => `${job.id} · ${job.params.model} on ${job.params.world}`,
   status: (job) => `${job.status}${job.error ? " · " + job.error : ""} · ${Math.round(100 * job.progress)}%`,
-  cells: (j) => [j.id, j.params.model, j.params.world, j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)}/run` : (j.error || "")],
+  cells: (j) => [j.id, j.params.model, j.params.world, j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)} events/run` : (j.error || "")],
   onEnd: (job) => {
     panel.load();
     if (job.status === "succeeded") { $("table-world").value = job.params.world; loadTable(); }
@@ -25,7 +25,7 @@ function renderTable(data) {
   const head = el("tr");
   head.appendChild(el("th", "failure (mean ± std per run)"));
   for (const c of t.columns) {
-    head.appendChild(el("th", `${c.label} (${t.runs[c.key]} runs)`));
+    head.appendChild(el("th", `${c.label} (${t.runs[c.key]} runs${lengths(t, c.key, " × ")})`));
     if (paperKinds.has(c.key)) head.appendChild(el("th", `${c.label} paper`, "paper"));
   }
   const thead = el("thead"); thead.appendChild(head); table.appendChild(thead);
@@ -41,11 +41,34 @@ function renderTable(data) {
   }
   table.appendChild(body);
   if (!t.columns.length) body.appendChild(row(["no evaluations on this world yet"]));
+  showSteps(t);
   $("claim").innerHTML = "";
   if (data.claim.holds === null) $("claim").appendChild(el("li", `The paper's claim: ${data.claim.why}.`));
   for (const c of data.claim.checks) $("claim").appendChild(el("li", `${c.holds ? "✔" : "✘"} ${c.check}: ${c.detail}`, c.holds ? "ok" : "bad"));
   $("figures").innerHTML = "";
   for (const id of data.evaluations) showFigure(id);
+}
+
+/** " × 200 steps" for a column whose runs say how long they were, else "". */
+function lengths(t, key, before) {
+  const steps = (t.steps || {})[key] || [];
+  return steps.length ? `${before}${steps.join(" or ")} steps` : "";
+}
+
+/** The runs' steps per run beside the paper's, a caveat when they differ, and each row's unit. */
+function showSteps(t) {
+  const known = t.columns.filter((c) => lengths(t, c.key, ""));
+  const steps = known.length && !t.caveat
+    ? ` Steps per run: ${known.map((c) => `${c.label} ${lengths(t, c.key, "")}`).join(", ")}, as in the paper.`
+    : "";
+  $("table-steps").textContent = `Each row counts events (a fall or a lost trajectory, after which the robot is put back on the route) or control steps, as its name says.${steps}`;
+  $("caveat").hidden = !t.caveat;
+  $("caveat").textContent = t.caveat ? `Caveat: ${t.caveat}` : "";
+  const units = Object.fromEntries(t.rows.filter((r) => r.unit).map((r) => [r.key, r.unit]));
+  for (const th of document.querySelectorAll("th[data-row]")) {
+    const name = th.textContent.replace(/ \(.*\)$/, "");
+    th.textContent = units[th.dataset.row] ? `${name} (${units[th.dataset.row]})` : name;
+  }
 }
 
 function showFigure(id, first) {

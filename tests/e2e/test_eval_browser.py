@@ -35,7 +35,7 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
             )
             page.wait_for_function(
                 "[...document.querySelectorAll('#table-one th')]"
-                ".some(th => th.textContent === 'Expert (2 runs)')",
+                ".some(th => th.textContent === 'Expert (2 runs × 20 steps)')",
                 timeout=20_000,
             )
             page.wait_for_function(
@@ -44,12 +44,19 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
             )
             first_row = page.inner_text("#table-one tbody tr")
             board = page.inner_text("#board")
+            board_heads = page.eval_on_selector_all(
+                "th[data-row]", "ths => ths.map(t => t.textContent)"
+            )
+            caveat = page.inner_text("#caveat") if page.is_visible("#caveat") else ""
             browser.close()
         jobs = get_json(f"{base}/api/jobs")
     finally:
         proc.terminate()
         proc.wait(timeout=20)
-    assert first_row.startswith("Falling and losing balance")
+    assert first_row.startswith("Falling and losing balance (events)")
+    assert board_heads == ["falls (events)", "too near (steps)", "lost (events)"]
+    assert caveat.startswith("Caveat: Steps per run: Expert 20; the paper's runs are 1,800")
+    assert "not comparable" in caveat
     assert "expert-tiny-s0-2x20" not in board and "expert" in board and "2 × 20" in board
     assert [(j["kind"], j["status"]) for j in jobs] == [("eval", "succeeded")]
 
@@ -88,10 +95,12 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
             page.wait_for_selector("#table-one tbody tr")
             heads = page.eval_on_selector_all("#table-one th", "ths => ths.map(t => t.textContent)")
             cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
+            caveat_shown = page.is_visible("#caveat")
             browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+    assert not caveat_shown, "no caveat where the table says none"
     assert heads == [
         "failure (mean ± std per run)",
         f"{paper['label']} (2 runs)",
@@ -99,3 +108,36 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
         f"{ours['label']} (2 runs)",
     ]
     assert cells == ["Falling", "1.0 ± 0.5", "3", "1.0 ± 0.5"]
+
+
+def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
+    tmp_path: Path, db_url: str
+) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    try:
+        kinds = get_json(f"{base}/api/kinds")
+        doc = _table([(k["kind"], k["label"]) for k in kinds] + [("expert", "Expert")])
+        doc["table"]["steps"] = {c["key"]: [200] for c in doc["table"]["columns"]}
+        doc["table"]["caveat"] = "Steps per run: every column 200; the paper's runs are 1,800."
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1024, "height": 700})
+            page.route(
+                "**/api/evaluations/table?*",
+                lambda route: route.fulfill(content_type="application/json", body=json.dumps(doc)),
+            )
+            page.goto(f"{base}/eval")
+            page.wait_for_selector("#table-one tbody tr")
+            page.wait_for_selector("#caveat", state="visible")
+            caveat = page.inner_text("#caveat")
+            first_head = page.inner_text("#table-one th:nth-child(2)")
+            sideways = page.evaluate(
+                "document.documentElement.scrollWidth > document.documentElement.clientWidth"
+            )
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert caveat == "Caveat: Steps per run: every column 200; the paper's runs are 1,800."
+    assert first_head == f"{kinds[0]['label']} (2 runs × 200 steps)"
+    assert not sideways, "the evaluation page scrolls sideways at 1024 px"

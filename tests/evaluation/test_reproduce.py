@@ -40,7 +40,7 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
 
     report = (out / "REPORT.md").read_text()
     assert "## Table I: ours beside the paper's" in report
-    assert "| Falling and losing balance |" in report and "| 13 |" in report
+    assert "| Falling and losing balance (events) |" in report and "| 13 |" in report
     assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
     assert "MLP (no memory)" in report and "![mlp](figures/mlp.png)" in report
     assert "| controller | falls at pits on the path | falls at outer pits |" in report

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from rdlnav.evaluation import check_claim, markdown_table, table_one
-from rdlnav.evaluation.table import RIVALS, label
+from rdlnav.evaluation.table import PAPER_STEPS, RIVALS, label
 from rdlnav.learning.kinds import KINDS, METHOD, PAPER_KINDS
 from rdlnav.sim.failures import FAILURE_KEYS
 
@@ -29,7 +29,8 @@ def test_table_one_and_the_claim_check() -> None:
     assert falls["cells"]["sdl"]["std"] == 1.0 and falls["cells"]["rdl"]["paper"] == 1.6
     assert check_claim(table)["holds"] is True
     md = markdown_table(table)
-    assert "| Falling and losing balance | 12.0 ± 1.0 | 13 | 2.0 ± 1.0 | 1.6 |" in md
+    assert "| Falling and losing balance (events) | 12.0 ± 1.0 | 13 | 2.0 ± 1.0 | 1.6 |" in md
+    assert "| Too near to wall (steps) |" in md and "Caveat" not in md
     # Overlapping spreads: the margin is not beyond the run-to-run spread.
     close = table_one(
         {
@@ -48,3 +49,32 @@ def test_columns_are_labelled_from_the_kinds_table() -> None:
     assert [label(k) for k in KINDS] == [s.label for s in KINDS.values()]
     assert label("expert") == "Expert" and label("other") == "other"
     assert RIVALS == tuple(k for k in PAPER_KINDS if k != METHOD) and len(RIVALS) == 2
+
+
+def test_every_row_says_what_it_counts() -> None:
+    table = table_one({"rdl": _runs([1], [1])})
+    units = {r["key"]: r["unit"] for r in table["rows"]}
+    assert units == {
+        "falling": "events",
+        "too_near_wall": "steps",
+        "lost_trajectory": "events",
+        "no_visible_trajectory": "steps",
+        "too_far_wall": "steps",
+    }
+    assert all(r["label"].endswith(f"({r['unit']})") for r in table["rows"])
+
+
+def test_runs_shorter_than_the_papers_carry_a_caveat() -> None:
+    def runs(steps: int) -> list[dict]:
+        return [r | {"steps": steps} for r in _runs([1, 2], [30, 40])]
+
+    short = table_one({"rdl": runs(200), "expert": runs(PAPER_STEPS)})
+    assert short["steps"] == {"rdl": [200], "expert": [PAPER_STEPS]}
+    assert short["caveat"].startswith("Steps per run: RDL 200; the paper's runs are 1,800 steps.")
+    assert "not comparable" in short["caveat"] and "Expert" not in short["caveat"]
+    assert "**Caveat.** Steps per run: RDL 200" in markdown_table(short)
+    full = table_one({"rdl": runs(PAPER_STEPS)})
+    assert full["caveat"] is None
+    assert markdown_table(full).endswith(f"Steps per run: {PAPER_STEPS}, as in the paper.")
+    mixed = table_one({"rdl": runs(200) + runs(PAPER_STEPS)})
+    assert mixed["caveat"].startswith("Steps per run: RDL 200 and 1800;")

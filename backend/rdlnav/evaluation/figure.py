@@ -106,6 +106,11 @@ def _draw_paths(ax: Axes, runs: Sequence[dict[str, Any]]) -> None:
             )
 
 
+def _events(n: int) -> str:
+    """`1 event`, `3 events`: what a legend entry counts (a too-near event spans many steps)."""
+    return f"{n} event" if n == 1 else f"{n} events"
+
+
 def _draw_events(ax: Axes, runs: Sequence[dict[str, Any]]) -> None:
     """A marker where each fall, lost trajectory and too-near event began."""
     for key, style in _MARKERS.items():
@@ -118,5 +123,5 @@ def _draw_events(ax: Axes, runs: Sequence[dict[str, Any]]) -> None:
                 zorder=5,
                 edgecolors="black",
                 linewidths=0.4,
-                **{**style, "label": f"{style['label']} ({len(pts)})"},
+                **{**style, "label": f"{style['label']} ({_events(len(pts))})"},
             )

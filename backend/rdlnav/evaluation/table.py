@@ -11,12 +11,16 @@ from rdlnav.learning.kinds import ABLATIONS, END_TO_END, KINDS, LINEAR, METHOD, 
 __all__ = [
     "EXPERT",
     "PAPER",
+    "PAPER_STEPS",
     "RIVALS",
     "ROWS",
+    "UNITS",
     "check_claim",
     "label",
     "markdown_table",
     "pool_runs",
+    "row_label",
+    "steps_caveat",
     "table_one",
 ]
 
@@ -27,9 +31,20 @@ ROWS = {  # every key of rdlnav.sim.failures.FAILURE_KEYS, the paper's two first
     "falling": "Falling and losing balance",
     "too_near_wall": "Too near to wall",
     "lost_trajectory": "Lost trajectory",
-    "no_visible_trajectory": "No visible trajectory (steps)",
-    "too_far_wall": "Too far from wall (steps)",
+    "no_visible_trajectory": "No visible trajectory",
+    "too_far_wall": "Too far from wall",
 }
+# What a row counts: a fall or a lost trajectory puts the robot back on the route, so each
+# counts once per event; the other flags count every control step in which they hold.
+UNITS = {
+    "falling": "events",
+    "too_near_wall": "steps",
+    "lost_trajectory": "events",
+    "no_visible_trajectory": "steps",
+    "too_far_wall": "steps",
+}
+assert set(UNITS) == set(ROWS), "every row says what it counts"
+PAPER_STEPS = 1800  # the paper's runs: about 1,800 control steps each on its Test world
 # Table I of the paper: mean failures per run on its Test world.
 PAPER: dict[str, dict[str, float]] = {
     LINEAR: {"falling": 13.0, "too_near_wall": 13.0},
@@ -44,6 +59,11 @@ def label(kind: str) -> str:
     if kind in KINDS:
         return KINDS[kind].label
     return "Expert" if kind == EXPERT else kind
+
+
+def row_label(key: str) -> str:
+    """A failure row's name with what it counts: "Too near to wall (steps)"."""
+    return f"{ROWS[key]} ({UNITS[key]})"
 
 
 def pool_runs(evaluations: Iterable[Mapping[str, Any]]) -> dict[str, list[dict[str, Any]]]:
@@ -65,12 +85,41 @@ def table_one(runs_by_controller: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
             stats: dict[str, Any] = cell([r["failures"][key] for r in runs_by_controller[c]])
             stats["paper"] = PAPER.get(c, {}).get(key)
             cells[c] = stats
-        rows.append({"key": key, "label": ROWS[key], "cells": cells})
-    return {
+        rows.append({"key": key, "label": row_label(key), "unit": UNITS[key], "cells": cells})
+    table = {
         "columns": [{"key": c, "label": label(c)} for c in order],
         "rows": rows,
         "runs": {c: len(runs_by_controller[c]) for c in order},
+        "steps": {c: _lengths(runs_by_controller[c]) for c in order},
     }
+    return table | {"paper_steps": PAPER_STEPS, "caveat": steps_caveat(table)}
+
+
+def _lengths(runs: Sequence[Mapping[str, Any]]) -> list[int]:
+    """The distinct steps per run of these runs (none for runs that do not say)."""
+    return sorted({r["steps"] for r in runs if "steps" in r})
+
+
+def steps_caveat(table: Mapping[str, Any]) -> str | None:
+    """A warning when a column's runs are not the paper's length; None when all are.
+
+    Counts per run grow with the run's length, and not in proportion (falls and lost
+    trajectories restart the robot, pits lie where they lie), so the counts are not scaled.
+    """
+    steps = table.get("steps") or {}
+    other = {
+        c["label"]: steps[c["key"]]
+        for c in table["columns"]
+        if steps.get(c["key"]) and steps[c["key"]] != [PAPER_STEPS]
+    }
+    if not other:
+        return None
+    lengths = ", ".join(f"{name} {' and '.join(map(str, s))}" for name, s in other.items())
+    return (
+        f"Steps per run: {lengths}; the paper's runs are {PAPER_STEPS:,} steps. Counts per run "
+        "grow with a run's length, so these are not comparable with the paper's numbers: "
+        f"evaluate with {PAPER_STEPS} steps per run to compare."
+    )
 
 
 def _falls_check(other: str, o_f: Mapping[str, Any], rdl_f: Mapping[str, Any]) -> dict[str, Any]:
@@ -140,8 +189,14 @@ def markdown_table(table: Mapping[str, Any]) -> str:
             cells.append(_fmt(stats))
             if c["key"] in PAPER:
                 cells.append("—" if stats["paper"] is None else f"{stats['paper']:g}")
-        lines.append(f"| {row['label']} | " + " | ".join(cells) + " |")
+        name = row_label(row["key"]) if row["key"] in ROWS else row["label"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     runs = ", ".join(f"{c['label']} {table['runs'][c['key']]}" for c in cols)
     lines.append("")
     lines.append(f"Runs per controller: {runs}.")
+    caveat = steps_caveat(table)
+    if caveat:
+        lines += ["", f"**Caveat.** {caveat}"]
+    elif any((table.get("steps") or {}).values()):
+        lines += ["", f"Steps per run: {PAPER_STEPS}, as in the paper."]
     return "\n".join(lines)
