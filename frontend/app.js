@@ -146,6 +146,10 @@ function onState(s) {
   if ($("world").value !== s.world && document.activeElement !== $("world")) $("world").value = s.world;
   const recKey = `${s.recording}/${s.intervention}`;
   if (recKey !== lastRecording) { lastRecording = recKey; loadEpisodes(); }
+  // The recording episode's row counts the frames recorded so far, as the HUD does; the
+  // database holds only those its writer has committed (in batches).
+  const live = s.recording === null ? null : document.querySelector(`#episodes tr[data-id="${s.recording}"] td:nth-child(5)`);
+  if (live) live.textContent = s.episode_frames;
   paintKeys();
 }
 
@@ -189,7 +193,11 @@ async function loadEpisodes() {
   let rows;
   try { rows = await getJSON("/api/episodes?limit=50"); } catch { return; }
   $("episodes").innerHTML = "";
-  for (const e of rows) $("episodes").appendChild(row([e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]));
+  for (const e of rows) {
+    const tr = row([e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]);
+    tr.dataset.id = e.id;
+    $("episodes").appendChild(tr);
+  }
 }
 
 async function loadModels() {

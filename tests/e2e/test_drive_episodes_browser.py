@@ -1,0 +1,56 @@
+"""The drive page's episode table in a real headless Chromium: while an episode records, its row
+counts the frames recorded so far, as the HUD does, and after the stop the frames stored."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from tests.conftest import db_rows, get_json, start_server, write_world
+from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+
+# The frames cell of the episode's row in the table, or null before the row is there.
+FRAMES_CELL = (
+    "([...document.querySelectorAll('#episodes tr')]"
+    ".find(tr => tr.cells[0].textContent === '{id}')?.cells[4] ?? null)"
+)
+
+
+def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -> None:
+    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1400, "height": 850})
+            page.goto(base + "/", wait_until="load")
+            page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
+            page.click("#drivers button[data-driver=expert]")  # drives on its own: no dead-man
+            page.click("#rec-button")
+            page.wait_for_function("document.querySelector('#hud-recording').textContent !== 'off'")
+            episode = get_json(f"{base}/api/state")["recording"]
+            cell = FRAMES_CELL.format(id=episode)
+            page.wait_for_function(f"{cell} !== null")
+            deadline = time.monotonic() + 120
+            while get_json(f"{base}/api/state")["episode_frames"] < 12:
+                assert time.monotonic() < deadline, "the recording got no frames"
+                time.sleep(0.1)
+            # The row and the HUD show the same count, read from one state message.
+            page.wait_for_function(
+                f"{cell}.textContent === document.querySelector('#hud-episode').textContent"
+                f".replace(' frames', '') && Number({cell}.textContent) >= 12"
+            )
+            page.click("#rec-button")
+            page.wait_for_function("document.querySelector('#hud-recording').textContent === 'off'")
+            page.wait_for_function(
+                f"{cell} && [...{cell}.parentElement.cells]"
+                ".some(td => td.textContent === 'complete')"
+            )
+            shown = int(page.evaluate(f"{cell}.textContent"))
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    [(stored,)] = db_rows(db_url, "select frames from episode where id = :e", e=episode)
+    assert shown == stored >= 12, "after the stop the row shows the frames stored"
