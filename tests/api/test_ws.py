@@ -156,3 +156,36 @@ def test_world_switcher_loads_another_world(client: TestClient) -> None:
     r = client.post("/api/world", json={"world": "test"})
     assert r.status_code == 200 and r.json()["world"] == "test"
     assert client.get("/api/health").json()["world"] == "test"
+
+
+def _picture(ws, timeout: float) -> tuple[dict, dict]:  # noqa: ANN001
+    """The first state and camera frame a tab gets; fails if either is not there in time."""
+    got: dict[str, dict] = {}
+    deadline = time.monotonic() + timeout
+    while len(got) < 2 and (left := deadline - time.monotonic()) > 0:
+        try:
+            msg = json.loads(ws.recv(timeout=left))
+        except TimeoutError:
+            break
+        if msg["type"] in ("state", "frame"):
+            got.setdefault(msg["type"], msg)
+    assert len(got) == 2, f"within {timeout} s the tab got only {sorted(got)}"
+    return got["state"], got["frame"]
+
+
+def test_a_tab_that_connects_while_paused_gets_the_state_and_the_picture(tmp_path: Path) -> None:
+    proc, base = start_server(db=tmp_path / "ws.db", world=write_world(tmp_path), home=tmp_path)
+    url = base.replace("http", "ws") + "/ws"
+    try:
+        with connect(url, max_size=None) as first:
+            state, shown = _picture(first, timeout=5)
+            assert not state["driving"]
+            for _ in range(2):  # a reload, and a second tab beside the first
+                with connect(url, max_size=None) as later:
+                    assert json.loads(later.recv(timeout=5))["type"] == "hello"
+                    now, frame = _picture(later, timeout=2)
+                    assert frame["rgb"] == shown["rgb"] and len(frame["depth"]) > 1000
+                    assert now["pose"] == state["pose"] and now["seat"] is False
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)

@@ -45,3 +45,22 @@ def test_a_caller_that_stops_waiting_does_not_stop_the_simulation(live: LiveSess
     assert live.alive
     live.call(cmd.Action(kind="pause"))
     assert live.state["driving"] is False
+
+
+def test_a_listener_hears_each_publish_and_one_that_fails_stops_nothing(
+    live: LiveSession,
+) -> None:
+    heard: list[list[str]] = []
+
+    def fail() -> None:
+        raise RuntimeError("a listener's own bug")
+
+    remove_fail = live.on_publish(fail)
+    remove = live.on_publish(lambda: heard.append(live.state["keys"]))
+    live.call(cmd.Key(key="left", down=True))
+    assert heard and heard[-1] == ["left"], "the listener hears the state with the key"
+    remove()
+    remove_fail()
+    n = len(heard)
+    time.sleep(0.2)
+    assert live.alive and len(heard) == n

@@ -14,6 +14,8 @@ server -> client
   {"type": "pong", "t": number}
   {"type": "ok", "action": ..., "result": ...} | {"type": "error", "error": str}
 
+A tab gets the state and the camera frame as soon as it connects, then each new state the
+simulation publishes and each new frame; replies come before the state that shows their effect.
 A message that is malformed, has a number that is not finite, or is over MAX_MESSAGE_BYTES gets
 an error reply naming what is wrong, and the connection stays open. Only a message over
 MAX_FRAME_BYTES, the server's own limit (`rdlnav serve` hands it to uvicorn), closes the
@@ -29,6 +31,8 @@ import itertools
 import json
 import logging
 import time
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
@@ -37,7 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from rdlnav.api.schemas import Tags
 from rdlnav.data import StorageError
-from rdlnav.live import LiveSession, SessionError
+from rdlnav.live import CameraFrame, LiveSession, SessionError
 from rdlnav.live import commands as cmd
 from rdlnav.world import WorldFileError
 
@@ -46,6 +50,7 @@ __all__ = ["MAX_FRAME_BYTES", "MAX_MESSAGE_BYTES", "ClientHub"]
 log = logging.getLogger(__name__)
 MAX_MESSAGE_BYTES = 16_384  # the largest message the page sends is an action with notes
 MAX_FRAME_BYTES = 4 << 20  # a larger one is not even read: it closes the connection
+_MAX_REPLIES = 32  # replies a tab may leave unread before the oldest are dropped
 
 
 class _Msg(BaseModel):
@@ -93,32 +98,80 @@ def _explain(err: ValidationError) -> str:
 
 @dataclass(kw_only=True)
 class _Client:
+    """One tab: the replies it is owed, and the newest state and camera frame not yet sent.
+
+    State and frame are slots, not a queue: a tab that reads slowly skips to the newest of each
+    and never loses the picture, and a tab that connects gets both at once.
+    """
+
     id: int
     ws: WebSocket
-    outbox: asyncio.Queue = field(default_factory=lambda: asyncio.Queue(maxsize=8))
+    replies: deque[str] = field(default_factory=lambda: deque(maxlen=_MAX_REPLIES))
+    state: str | None = None
+    frame: str | None = None
+    state_version: int = -1  # the hub's state this tab has been handed last
+    frame_version: int = -1  # the camera frame this tab has been handed last
+    wake: asyncio.Event = field(default_factory=asyncio.Event)
     last_seen: float = field(default_factory=time.monotonic)
+
+    def reply(self, text: str) -> None:
+        """Queue a reply (the oldest goes if the tab has not read the last few)."""
+        self.replies.append(text)
+        self.wake.set()
+
+    def offer(self, state: tuple[int, str], frame: tuple[int, str] | None) -> None:
+        """Hand the tab the hub's newest state and camera frame, where it has not had them."""
+        if state[0] != self.state_version:
+            self.state_version, self.state = state
+        if frame is not None and frame[0] != self.frame_version:
+            self.frame_version, self.frame = frame
+        if self.state is not None or self.frame is not None:
+            self.wake.set()
+
+    def take(self) -> list[str]:
+        """What is due to be sent now: the replies, then the state and the frame."""
+        due = [*self.replies, *(m for m in (self.state, self.frame) if m is not None)]
+        self.state = self.frame = None
+        self.replies.clear()
+        return due
 
 
 class ClientHub:
-    """All connected tabs, the driving seat, the broadcast loop and the dead-man watch."""
+    """All connected tabs, the driving seat, the broadcast loop and the dead-man watch.
+
+    The broadcast wakes whenever the live session publishes a new state (every simulation tick,
+    and at once after a command such as a key), so a key's effect reaches the tabs as soon as
+    the simulation shows it; `check_hz` is how often the dead-man is checked regardless.
+    """
 
     def __init__(
-        self, live: LiveSession, *, state_hz: float = 30.0, deadman_s: float = 1.0
+        self, live: LiveSession, *, check_hz: float = 30.0, deadman_s: float = 1.0
     ) -> None:
         self.live = live
-        self.state_hz, self.deadman_s = state_hz, deadman_s
+        self.check_hz, self.deadman_s = check_hz, deadman_s
         self.clients: dict[int, _Client] = {}
         self.seat: int | None = None
         self._ids = itertools.count(1)
         self._task: asyncio.Task | None = None
         self._deadman_fired = False
+        self._published = asyncio.Event()
+        self._unsubscribe: Callable[[], None] | None = None
+        self._state: dict[str, Any] = {}  # the last state handed to the tabs, and its texts
+        self._state_msg: tuple[int, dict[bool, str]] = (0, {})
+        self._frame_msg: tuple[int, str] | None = None
 
     # -- lifecycle -----------------------------------------------------------------------------
 
     def start(self) -> None:
-        self._task = asyncio.get_running_loop().create_task(self._broadcast())
+        loop = asyncio.get_running_loop()
+        self._unsubscribe = self.live.on_publish(
+            lambda: loop.call_soon_threadsafe(self._published.set)
+        )
+        self._task = loop.create_task(self._broadcast())
 
     async def stop(self) -> None:
+        if self._unsubscribe is not None:
+            self._unsubscribe()
         if self._task is not None:
             self._task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -135,8 +188,9 @@ class ClientHub:
         self.clients[client.id] = client
         if self.seat is None:
             self._give_seat(client.id)
-        sender = asyncio.create_task(self._send_loop(client))
-        self._send(client, {"type": "hello", "client": client.id, "seat": self.seat == client.id})
+        hello = {"type": "hello", "client": client.id, "seat": self.seat == client.id}
+        sender = asyncio.create_task(self._send_loop(client, json.dumps(hello)))
+        self._hand_out()  # the state and the camera frame now, even while nothing moves
         try:
             while True:
                 message = await ws.receive()
@@ -147,7 +201,8 @@ class ClientHub:
                     self._deadman_fired = False
                 reply = await self._handle(client, message)
                 if reply is not None:
-                    self._send(client, reply)
+                    self._hand_out()  # so that the state sent after a reply shows its effect
+                    client.reply(json.dumps(reply))
         except WebSocketDisconnect:
             pass
         finally:
@@ -156,23 +211,21 @@ class ClientHub:
             if self.seat == client.id:
                 self.seat = None
                 self.live.submit(cmd.DeadMan())
+            self._hand_out()
 
-    async def _send_loop(self, client: _Client) -> None:
+    async def _send_loop(self, client: _Client, hello: str) -> None:
         with contextlib.suppress(Exception):
+            await client.ws.send_text(hello)
             while True:
-                await client.ws.send_text(await client.outbox.get())
-
-    def _send(self, client: _Client, payload: dict[str, Any]) -> None:
-        """Queue a message; a tab too slow to keep up loses old state, never blocks others."""
-        text = json.dumps(payload)
-        if client.outbox.full():
-            with contextlib.suppress(asyncio.QueueEmpty):
-                client.outbox.get_nowait()
-        client.outbox.put_nowait(text)
+                await client.wake.wait()
+                client.wake.clear()
+                for text in client.take():
+                    await client.ws.send_text(text)
 
     def _give_seat(self, client_id: int | None) -> None:
         self.seat = client_id
         self._deadman_fired = False
+        self._hand_out()
 
     # -- messages ------------------------------------------------------------------------------
 
@@ -232,30 +285,33 @@ class ClientHub:
     # -- broadcast -----------------------------------------------------------------------------
 
     async def _broadcast(self) -> None:
-        period = 1.0 / self.state_hz
-        last_frame = -1
+        period = 1.0 / self.check_hz
         while True:
-            await asyncio.sleep(period)
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._published.wait(), period)
+            self._published.clear()
             try:
                 self._watch_deadman()
-                state = dict(self.live.state)
-                state.update(type="state", seat_holder=self.seat, tabs=len(self.clients))
-                frame = self.live.frame
-                frame_msg = None
-                if frame is not None and frame.version != last_frame:
-                    last_frame = frame.version
-                    frame_msg = {
-                        "type": "frame",
-                        "cells": frame.guide_cells,
-                        "rgb": base64.b64encode(frame.rgb_jpeg).decode(),
-                        "depth": base64.b64encode(frame.depth_jpeg).decode(),
-                    }
-                for client in list(self.clients.values()):
-                    self._send(client, state | {"seat": self.seat == client.id})
-                    if frame_msg is not None:
-                        self._send(client, frame_msg)
+                self._hand_out()
             except Exception:  # the broadcast must outlive any one bad tick
                 log.exception("broadcast failed")
+
+    def _hand_out(self) -> None:
+        """Offer every tab the newest state and camera frame (each tab takes what is new)."""
+        if not self.live.state:
+            return  # nothing published yet
+        state = dict(self.live.state)
+        state.update(type="state", seat_holder=self.seat, tabs=len(self.clients))
+        if state != self._state:
+            self._state = state
+            texts = {seat: json.dumps(state | {"seat": seat}) for seat in (True, False)}
+            self._state_msg = (self._state_msg[0] + 1, texts)
+        frame = self.live.frame
+        if frame is not None and (self._frame_msg is None or self._frame_msg[0] != frame.version):
+            self._frame_msg = (frame.version, json.dumps(_frame_payload(frame)))
+        version, texts = self._state_msg
+        for client in self.clients.values():
+            client.offer((version, texts[client.id == self.seat]), self._frame_msg)
 
     def _watch_deadman(self) -> None:
         holder = self.clients.get(self.seat) if self.seat is not None else None
@@ -268,3 +324,13 @@ class ClientHub:
             )
             self._deadman_fired = True
             self.live.submit(cmd.DeadMan())
+
+
+def _frame_payload(frame: CameraFrame) -> dict[str, Any]:
+    """The camera frame message: both images as base64 JPEGs, and the guideline cells."""
+    return {
+        "type": "frame",
+        "cells": frame.guide_cells,
+        "rgb": base64.b64encode(frame.rgb_jpeg).decode(),
+        "depth": base64.b64encode(frame.depth_jpeg).decode(),
+    }

@@ -17,6 +17,7 @@ import queue
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import InvalidStateError
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,6 +82,7 @@ class LiveSession:
         self.world_version = 0
         self.alive = False
         self.tick_overruns = 0
+        self._listeners: list[Callable[[], None]] = []
 
     @property
     def world(self) -> BuiltWorld | None:
@@ -120,6 +122,19 @@ class LiveSession:
         else:
             self._queue.put(command)
         return command
+
+    def on_publish(self, listener: Callable[[], None]) -> Callable[[], None]:
+        """Call `listener` on the simulation thread after each publish; returns its remover.
+
+        It must return at once (hand the news to another thread); an exception it raises is
+        logged and does not stop the simulation.
+        """
+        self._listeners = [*self._listeners, listener]  # swapped whole: the thread reads it
+
+        def remove() -> None:
+            self._listeners = [f for f in self._listeners if f is not listener]
+
+        return remove
 
     def call(self, command: cmd.Command, timeout: float = 30.0) -> Any:
         """Submit and wait for the result (for scripts and tests; routes await the future)."""
@@ -354,6 +369,11 @@ class LiveSession:
             recordings=self.recordings,
             error=self._error,
         )
+        for listener in self._listeners:
+            try:
+                listener()
+            except Exception:  # noqa: BLE001 (a listener must not stop the simulation)
+                log.exception("publish listener failed")
 
 
 def _reply(command: cmd.Command, *, result: Any = None, error: BaseException | None = None) -> None:
