@@ -53,11 +53,23 @@ def _server(world_name: str, db: Path) -> Iterator[str]:
         proc.wait(timeout=20)
 
 
+async def _heartbeat(ws: Any) -> None:  # noqa: ANN401 (a websockets connection)
+    """Ping as the drive page does, so the dead-man never stops the robot mid-trial."""
+    import asyncio
+
+    while True:
+        await ws.send(json.dumps({"type": "ping"}))
+        await asyncio.sleep(0.25)
+
+
 async def _key_latencies(url: str, trials: int) -> list[float]:
     """Key-down sent -> first state message showing the robot turning, in milliseconds."""
+    import asyncio
+
     import websockets
 
-    async with websockets.connect(url) as ws:
+    async with websockets.connect(url, max_size=None) as ws:
+        beat = asyncio.create_task(_heartbeat(ws))
 
         async def until(pred: Callable[[dict[str, Any]], bool]) -> dict[str, Any]:
             while True:
@@ -71,12 +83,12 @@ async def _key_latencies(url: str, trials: int) -> list[float]:
         for i in range(trials):
             key, sign = ("left", 1) if i % 2 == 0 else ("right", -1)
             await until(lambda m: abs(m["yaw_rate_dps"]) < 5)  # straight again
-            await ws.send(json.dumps({"type": "ping"}))
             t0 = time.perf_counter()
             await ws.send(json.dumps({"type": "key", "key": key, "down": True}))
             await until(lambda m, s=sign: s * m["yaw_rate_dps"] > 15)
             out.append((time.perf_counter() - t0) * 1000)
             await ws.send(json.dumps({"type": "key", "key": key, "down": False}))
+        beat.cancel()
         return out
 
 
