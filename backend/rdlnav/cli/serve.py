@@ -101,5 +101,7 @@ def _serve(args: argparse.Namespace) -> int:
         log_config=log_config(),
         access_log=True,
         ws_max_size=MAX_FRAME_BYTES,
+        # Open WebSockets and streams (job events) end within this on SIGTERM or Ctrl-C.
+        timeout_graceful_shutdown=5,
     )
     return 0
