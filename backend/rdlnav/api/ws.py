@@ -287,8 +287,11 @@ class ClientHub:
     async def _broadcast(self) -> None:
         period = 1.0 / self.check_hz
         while True:
+            # Not wait_for: on Python 3.11 it swallows a cancel that comes as the event is set
+            # (each tick sets it), and stop() would then wait for this loop forever.
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._published.wait(), period)
+                async with asyncio.timeout(period):
+                    await self._published.wait()
             self._published.clear()
             try:
                 self._watch_deadman()
