@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -35,16 +34,18 @@ def _choose(doc: dict[str, Any], kind: str) -> dict[str, Any]:
     return min(models, key=lambda m: (m["metrics"]["val_mse"], m["seed"]))
 
 
-def _card(doc: dict[str, Any], chosen: dict[str, Any], commit: str) -> str:
+def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
     kind, seed = chosen["controller"], chosen["seed"]
     runs = doc["controllers"][kind]["runs"]
     run = next(r for r in runs if r["model_id"] == chosen["model_id"])
-    mean, std = doc["controllers"][kind]["mean"], doc["controllers"][kind]["std"]
+    mean = doc["controllers"][kind]["mean"]["failures"]
+    std = doc["controllers"][kind]["std"]["failures"]
     data, cfg, m = doc["data"], doc["config"], chosen["metrics"]
+    what = KINDS[kind].help
     lines = [
         f"# {KINDS[kind].label} ({kind}), seed {seed}",
         "",
-        f"{KINDS[kind].help}. Made by `rdlnav reproduce` (commit {commit}) and shipped by "
+        f"{what[:1].upper()}{what[1:]}. Made by a full `rdlnav reproduce` and shipped by "
         "`scripts/ship_models.py`, which takes, of the 5 seeds, the one with the lowest "
         "validation error on the Train world's validation episodes (never by Test numbers).",
         "",
@@ -83,14 +84,11 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("models/shipped"))
     args = p.parse_args()
     doc = json.loads((args.folder / "results.json").read_text())
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
     models = args.folder / "models"
     args.out.mkdir(parents=True, exist_ok=True)
     for kind in PAPER_KINDS:
         chosen = _choose(doc, kind)
-        _ship(models / chosen["model_id"], args.out, _card(doc, chosen, commit))
+        _ship(models / chosen["model_id"], args.out, _card(doc, chosen))
         ae = load_record(chosen["model_id"], models).autoencoder_id
         if ae:
             _ship(models / ae, args.out, None)
