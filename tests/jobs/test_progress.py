@@ -46,8 +46,8 @@ def test_slow_loading_does_not_inflate_the_time_left(db_url: str, clock: _Clock)
     clock.t += 10
     rep({"phase": "autoencoder", "epoch": 75, "epochs": 150, "loss": 0.5})
     job = _job(rep, job_id)
-    # Half the autoencoder (40% of the bar) in 10 s: 0.8 of the bar left at 0.02/s.
-    assert job.progress == pytest.approx(0.2) and job.eta_s == pytest.approx(40.0)
+    # Half the autoencoder (a quarter of the bar) in 10 s: 0.875 of the bar left at 1/80 a s.
+    assert job.progress == pytest.approx(0.125) and job.eta_s == pytest.approx(70.0)
     assert job.phase == "autoencoder"
 
 
@@ -60,8 +60,8 @@ def test_a_faster_phase_sets_its_own_rate(db_url: str, clock: _Clock) -> None:
     clock.t += 3
     rep({"phase": "controller", "epoch": 300, "epochs": 600, "loss": 10.0})
     job = _job(rep, job_id)
-    # 0.3 of the bar in 3 s: the last 0.3 takes 3 s, whatever the autoencoder took.
-    assert job.progress == pytest.approx(0.7) and job.eta_s == pytest.approx(3.0)
+    # 0.375 of the bar in 3 s: the last 0.375 takes 3 s, whatever the autoencoder took.
+    assert job.progress == pytest.approx(0.625) and job.eta_s == pytest.approx(3.0)
 
 
 def test_a_collect_job_counts_frames(db_url: str, clock: _Clock) -> None:

@@ -17,7 +17,9 @@ from rdlnav.data import Job, JobEvent, make_engine
 
 __all__ = ["worker_main"]
 
-_AE_SHARE = 0.4  # share of the progress bar for the autoencoder when one is trained
+# The autoencoder's share of the progress bar when a job trains one: RDL on the paper's 5,640
+# frames spent 12 s of 50 on it (150 epochs) and the rest on the Elman layer's 600.
+_AE_SHARE = 0.25
 
 
 class _Reporter:
@@ -132,6 +134,14 @@ def _eval_progress(run: dict[str, Any], runs: int) -> dict[str, Any]:
     }
 
 
+def _one_thread() -> None:
+    """Torch on one thread: a job has one core, and the live simulation keeps the rest. Under
+    load, two threads fighting for two busy cores trained the autoencoder 9 times slower."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 def _run_eval(
     params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
 ) -> JobOutcome:
@@ -140,6 +150,7 @@ def _run_eval(
     from rdlnav.learning import Cancelled
     from rdlnav.settings import get_settings
 
+    _one_thread()
     runs = int(params.get("runs", 5))
 
     def on_run(run: dict[str, Any]) -> None:
@@ -171,6 +182,7 @@ def _run_train(
     """A training job: one TrainCfg from the job's parameters."""
     from rdlnav.learning import TrainCfg, train
 
+    _one_thread()
     record = train(
         TrainCfg.from_params(params),
         engine=engine,
