@@ -7,7 +7,7 @@ from pathlib import Path
 
 from fastapi.testclient import TestClient
 
-from tests.api.routes.fakes import save_autoencoder
+from tests.api.routes.fakes import corrupt_weights, save_autoencoder
 
 
 def test_a_damaged_model_folder_leaves_the_list_working(client: TestClient, tmp_path: Path) -> None:
@@ -47,3 +47,21 @@ def _refused_outside(client: TestClient, path: str) -> None:
     assert r.status_code == 422 and "not a model id" in r.json()["detail"], r.text
     r = client.post("/api/drive", json={"driver": f"model:{path}"})
     assert r.status_code == 409 and "not a model id" in r.json()["detail"], r.text
+
+
+def test_damaged_weights_are_refused_where_the_model_would_drive(
+    lab: tuple[TestClient, str], tmp_path: Path
+) -> None:
+    from rdlnav.data import make_engine
+    from rdlnav.learning import TrainCfg, train
+
+    client, db = lab
+    cfg = TrainCfg.from_params({"controller": "mlp", "epochs": 1})
+    model = train(cfg, engine=make_engine(db), models_dir=tmp_path / "m")
+    corrupt_weights(model)
+    weights = f"{model.path}/model.safetensors"
+    r = client.post("/api/jobs", json={"kind": "eval", "model": model.id, "world": "tiny"})
+    assert r.status_code == 422 and weights in r.json()["detail"], r.text
+    r = client.post("/api/drive", json={"driver": f"model:{model.id}"})
+    assert r.status_code == 409 and weights in r.json()["detail"], r.text
+    assert client.get(f"/api/models/{model.id}").json()["id"] == model.id, "its record reads"
