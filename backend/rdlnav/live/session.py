@@ -1,8 +1,8 @@
 """The live session: the one thread that owns the simulation while the web app runs.
 
 Web handlers, websocket messages and viser callbacks call `submit()` with a typed command; the
-thread drains the queue every tick (20 ms of simulated time, paced to the wall clock), runs the
-physics, and at each control-period boundary observes, asks the driver for a command and hands
+thread handles each as it comes, ticks (20 ms of simulated time, paced to the wall clock), runs
+the physics, and at each control-period boundary observes, asks the driver for a command and hands
 the finished step to the recorder. Everything it shows the outside world is published as
 immutable snapshots (`state`, `frame`, `poses`) that readers take without locks.
 
@@ -69,6 +69,7 @@ class LiveSession:
         self.models_dir = models_dir or get_settings().models_dir
         self._queue: queue.Queue[cmd.Command] = queue.Queue()
         self._stop = threading.Event()
+        self._wake = threading.Event()  # a command came, or the thread is asked to stop
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._run, name="rdlnav-sim", daemon=True)
         self._init_error: BaseException | None = None
@@ -113,6 +114,7 @@ class LiveSession:
     def stop(self) -> None:
         """Stop the thread; recordings still open are closed as interrupted."""
         self._stop.set()
+        self._wake.set()
         self._thread.join(timeout=10)
 
     def submit(self, command: cmd.Command) -> cmd.Command:
@@ -121,6 +123,7 @@ class LiveSession:
             command.reply.set_exception(SessionError("the simulation is not running"))
         else:
             self._queue.put(command)
+            self._wake.set()
         return command
 
     def on_publish(self, listener: Callable[[], None]) -> Callable[[], None]:
@@ -160,19 +163,26 @@ class LiveSession:
             self._live.sim.close()
 
     def _loop(self) -> None:
+        """Tick on the wall clock's schedule; a command wakes the loop and is handled at once.
+
+        The tick after a command runs at once too, up to one tick ahead of its time (never
+        more), so a key moves the robot without waiting out the rest of the tick.
+        """
         tick = self.cfg.tick_s
-        next_t = time.monotonic()
+        due = time.monotonic()  # when the next tick is due
         while not self._stop.is_set():
+            self._wake.clear()
             self._drain()
-            self._tick_once(tick)
+            if time.monotonic() >= due - tick:
+                self._tick_once(tick)
+                due += tick
             self._publish()
-            next_t += tick
-            delay = next_t - time.monotonic()
+            delay = due - time.monotonic()
             if delay > 0:
-                self._stop.wait(delay)
+                self._wake.wait(delay)
             elif delay < -0.5:
                 self.tick_overruns += 1
-                next_t = time.monotonic()
+                due = time.monotonic()
 
     def _tick_once(self, tick: float) -> None:
         """One tick of simulated time: a replay's, or the driven robot's."""
