@@ -64,3 +64,15 @@ def test_a_listener_hears_each_publish_and_one_that_fails_stops_nothing(
     n = len(heard)
     time.sleep(0.2)
     assert live.alive and len(heard) == n
+
+
+def test_commands_never_run_the_simulation_ahead_of_the_wall_clock(live: LiveSession) -> None:
+    # A command runs the next tick at once, but never more than one tick early: a burst of
+    # keys must not fast-forward the robot.
+    live.call(cmd.Action(kind="start"))
+    wall0, sim0 = time.monotonic(), live.state["t"]
+    for i in range(100):
+        live.call(cmd.Key(key="left", down=i % 2 == 0))
+    sim, wall = live.state["t"] - sim0, time.monotonic() - wall0
+    tick = live.cfg.tick_s
+    assert sim <= wall + 2 * tick + 0.002, f"{sim:.3f} simulated s in {wall:.3f} s"
