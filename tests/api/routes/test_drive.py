@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from fastapi.testclient import TestClient
 from sqlmodel import Session, func, select
@@ -10,6 +11,7 @@ from sqlmodel import Session, func, select
 from rdlnav.data import Frame
 from rdlnav.sim import FAILURE_KEYS
 from tests.api.conftest import wait_for
+from tests.api.routes.fakes import save_autoencoder
 
 _JSON = {"Content-Type": "application/json"}
 
@@ -68,3 +70,45 @@ def test_bad_bodies_get_422_naming_the_field(client: TestClient) -> None:
     t0 = client.get("/api/state").json()["t"]
     client.post("/api/control", json={"action": "start"})
     wait_for(lambda: client.get("/api/state").json()["t"] > t0 + 0.3)
+
+
+def _method_model(models_dir: Path, created_at: str, *, shipped: bool = False) -> str:
+    """A registered model of the paper's method (untrained weights will do for the list)."""
+    import torch
+
+    from rdlnav.learning.kinds import METHOD
+    from rdlnav.learning.registry import current_layout, save_model
+
+    record = save_model(
+        models_dir,
+        kind=METHOD,
+        tensors={"w": torch.zeros(1)},
+        config={},
+        layout=current_layout(),
+        normalisation={},
+        dataset={},
+        created_at=created_at,
+        shipped=shipped,
+    )
+    return record.id
+
+
+def test_the_model_to_watch_is_the_newest_shipped_else_the_newest(
+    client: TestClient, tmp_path: Path
+) -> None:
+    none = client.get("/api/drive/showcase").json()
+    assert none["model"] is None and none["label"] == "RDL"
+    assert "train one on the Train & models page" in none["missing"]
+    models = tmp_path / "m"
+    save_autoencoder(models, created_at="2026-03-01T00:00:00+00:00")  # newer, another kind
+    old = _method_model(models, "2026-01-01T00:00:00+00:00")
+    assert client.get("/api/drive/showcase").json()["model"]["id"] == old
+    shipped = _method_model(models, "2026-01-02T00:00:00+00:00", shipped=True)
+    _method_model(models, "2026-02-01T00:00:00+00:00")  # the newest, but not shipped
+    pick = client.get("/api/drive/showcase").json()
+    assert pick["model"] == {
+        "id": shipped,
+        "shipped": True,
+        "created_at": "2026-01-02T00:00:00+00:00",
+    }
+    assert pick["missing"] is None

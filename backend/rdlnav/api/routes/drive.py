@@ -1,11 +1,13 @@
-"""Driving the live robot: its state, the driver, start/pause/reset, and recording."""
+"""Driving the live robot: its state, the driver, start/pause/reset, recording, and the model
+the drive page offers to watch."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
+from pydantic import BaseModel, Field
 
 from rdlnav.api.commands import run_command
-from rdlnav.api.deps import LiveDep
+from rdlnav.api.deps import LiveDep, ModelsDirDep
 from rdlnav.api.schemas import (
     ControlRequest,
     DriveRequest,
@@ -14,12 +16,32 @@ from rdlnav.api.schemas import (
     RecordingStopped,
     StatePublic,
 )
+from rdlnav.learning import list_models
 from rdlnav.learning.drivers import DriverError, parse_driver
+from rdlnav.learning.kinds import KINDS, METHOD
 from rdlnav.live import commands as cmd
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api")
+
+
+class ShowcaseModel(BaseModel):
+    """A model the drive page offers to watch."""
+
+    id: str
+    shipped: bool = Field(description="it comes with the project (models/shipped/)")
+    created_at: str
+
+
+class Showcase(BaseModel):
+    """What the drive page's first screen offers to watch besides the expert."""
+
+    label: str = Field(description="the paper's method, as tables name it")
+    model: ShowcaseModel | None = Field(
+        description="its newest shipped model, else its newest model, else null"
+    )
+    missing: str | None = Field(description="how to get one, when there is none")
 
 
 @router.get("/state")
@@ -60,3 +82,22 @@ async def recording_start(live: LiveDep, body: RecordingStart | None = None) -> 
 async def recording_stop(live: LiveDep) -> RecordingStopped:
     """Stop recording; the episode is complete."""
     return RecordingStopped(**await run_command(live, cmd.StopRecording()))
+
+
+@router.get("/drive/showcase")
+def showcase(models_dir: ModelsDirDep) -> Showcase:
+    """The model of the paper's method to watch: the newest shipped one, else the newest."""
+    models = list_models(models_dir, METHOD)
+    pick = next((m for m in models if m.shipped), models[0] if models else None)
+    label = KINDS[METHOD].label
+    if pick is None:
+        return Showcase(
+            label=label,
+            model=None,
+            missing=(
+                f"no {label} model yet: train one on the Train & models page "
+                f"(or run `rdlnav train --controller {METHOD}`)"
+            ),
+        )
+    found = ShowcaseModel(id=pick.id, shipped=pick.shipped, created_at=pick.created_at)
+    return Showcase(label=label, model=found, missing=None)
