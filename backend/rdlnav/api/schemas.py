@@ -16,6 +16,7 @@ __all__ = [
     "BulkDone",
     "BulkRequest",
     "ControlRequest",
+    "DataCheck",
     "DriveRequest",
     "EditPublic",
     "EditRequest",
@@ -24,6 +25,7 @@ __all__ = [
     "ExpertTrack",
     "ExportDone",
     "ExportRequest",
+    "FindingPublic",
     "GridPreview",
     "Health",
     "KindPublic",
@@ -237,3 +239,27 @@ class KindPublic(BaseModel):
     label: str
     help: str
     paper: bool = Field(description="one of the paper's three controllers; else an ablation")
+
+
+# -- training jobs -----------------------------------------------------------------------------
+
+
+class FindingPublic(BaseModel):
+    """A warning about a training job's data or result, and what to do about it."""
+
+    code: str = Field(description="few_frames, few_episodes, no_validation, one_sided, ...")
+    message: str
+    advice: str
+
+
+class DataCheck(BaseModel):
+    """What a training job would train on, split as it would be, and the warnings about it."""
+
+    train_episodes: int
+    val_episodes: int
+    train_frames: int
+    val_frames: int
+    command_share: dict[str, float] = Field(
+        description="share of the training frames per command (labels snapped), by degrees"
+    )
+    warnings: list[FindingPublic]

@@ -1,4 +1,5 @@
-"""Training and evaluation jobs: submit, list, cancel, and follow as server-sent events."""
+"""Jobs (training, evaluation, collection with the expert): submit, list, cancel, follow as
+server-sent events; the data check of a training job before it starts."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Request
+from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.responses import StreamingResponse
-from pydantic import Discriminator, Field, Tag
+from pydantic import Discriminator, Field
+from pydantic import Tag as PickTag
 from sqlalchemy import Engine
 from sqlmodel import Session
 
@@ -23,14 +25,18 @@ from rdlnav.api.deps import (
     ModelsDirDep,
     RowId,
     RowIdQuery,
+    Text,
 )
+from rdlnav.api.schemas import DataCheck, Tag
 from rdlnav.control import OutputMode
 from rdlnav.data import JOB_ACTIVE, Job, JobPublic, queries
 from rdlnav.evaluation import resolve_model
+from rdlnav.jobs.collect import CollectCfg, Label
 from rdlnav.learning import ModelError, load_record, parse_selector
 from rdlnav.learning.config import TrainCfg
 from rdlnav.learning.dataset import SelectorError
 from rdlnav.learning.kinds import ControllerKind
+from rdlnav.learning.training import check_training_data
 from rdlnav.live import LiveSession
 from rdlnav.world import list_worlds
 
@@ -38,6 +44,8 @@ __all__ = ["router"]
 
 router = APIRouter(prefix="/api")
 _DEFAULTS = TrainCfg()
+_COLLECT = CollectCfg()
+_MAX_FRAMES = 200_000  # a collect job's frames: about an hour of simulation at full speed
 
 
 class TrainRequest(Body):
@@ -69,14 +77,32 @@ class EvalRequest(Body):
     group: str | None = Field(default=None, max_length=100)
 
 
+class CollectRequest(Body):
+    """A collect job: the noisy expert drives headless and is recorded (`rdlnav collect`)."""
+
+    kind: Literal["collect"]
+    frames: int = Field(default=_COLLECT.frames, ge=1, le=_MAX_FRAMES)
+    noise: float = Field(default=_COLLECT.noise, ge=0.0, le=1.0, allow_inf_nan=False)
+    world: str = Field(
+        default=_COLLECT.world, min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
+    )
+    tag: Tag | None = _COLLECT.tag
+    label: Label = _COLLECT.label
+    episode_frames: int | None = Field(default=_COLLECT.episode_frames, ge=1, le=_MAX_FRAMES)
+    seed: int = Field(default=_COLLECT.seed, ge=0, le=2**31 - 1)
+    start: int = Field(default=_COLLECT.start, ge=0, le=10_000)
+
+
 def _job_kind(body: Any) -> str:
     kind = body.get("kind", "train") if isinstance(body, dict) else getattr(body, "kind", "train")
-    return kind if kind in ("train", "eval") else "train"  # the train model names a bad kind
+    return kind if kind in ("train", "eval", "collect") else "train"  # train names a bad kind
 
 
 # A body without "kind" is a training job.
 JobRequest = Annotated[
-    Annotated[TrainRequest, Tag("train")] | Annotated[EvalRequest, Tag("eval")],
+    Annotated[TrainRequest, PickTag("train")]
+    | Annotated[EvalRequest, PickTag("eval")]
+    | Annotated[CollectRequest, PickTag("collect")],
     Discriminator(_job_kind),
 ]
 
@@ -87,14 +113,43 @@ def training_defaults() -> dict[str, Any]:
     return asdict(TrainCfg())
 
 
+@router.get("/training/check")
+def training_check(
+    engine: EngineDep,
+    controller: ControllerKind = _DEFAULTS.controller,
+    episodes: Annotated[Text | None, Query(max_length=500)] = None,
+) -> DataCheck:
+    """What a training job of `controller` on `episodes` would train on, split as it would be,
+    and the warnings about its data (too few frames or validation episodes, one-sided)."""
+    try:
+        parse_selector(episodes)
+    except SelectorError as e:
+        raise HTTPException(422, f"episodes: {e}") from None
+    cfg = TrainCfg.from_params({"controller": controller, "episodes": episodes})
+    return DataCheck.model_validate(check_training_data(cfg, engine=engine))
+
+
+@router.get("/collect/defaults")
+def collect_defaults() -> dict[str, Any]:
+    """The values a collect job gets for every one it leaves unset: the paper's data set size,
+    with the noise and labels that record recoveries."""
+    return _COLLECT.as_dict()
+
+
 @router.post("/jobs", status_code=201)
 def create_job(
     body: JobRequest, request: Request, executor: ExecutorDep, models_dir: ModelsDirDep
 ) -> JobPublic:
-    """Queue a training job, or (with "kind": "eval") an evaluation job."""
+    """Queue a training job, or (with "kind": "eval" or "collect") an evaluation job or a
+    collection of demonstrations with the expert."""
+    live: LiveSession = request.app.state.live
     if isinstance(body, EvalRequest):
-        params = _eval_params(body, request.app.state.live, models_dir)
+        params = _eval_params(body, live, models_dir)
         job = executor.submit(kind="eval", params=params)
+        return JobPublic.model_validate(job, from_attributes=True)
+    if isinstance(body, CollectRequest):
+        params = body.model_dump() | {"world_path": _world_path(body.world, live)}
+        job = executor.submit(kind="collect", params=params)
         return JobPublic.model_validate(job, from_attributes=True)
     for name in ("episodes", "autoencoder_episodes"):
         try:
@@ -115,15 +170,19 @@ def create_job(
     return JobPublic.model_validate(job, from_attributes=True)
 
 
+def _world_path(name: str, live: LiveSession) -> str:
+    """The world file a job runs on: the served world's, or a world of worlds/; else a 422."""
+    served = live.world  # the served world counts even outside worlds/
+    if served is not None and served.spec.name == name and served.path:
+        return str(served.path)
+    if name in list_worlds():
+        return name
+    raise HTTPException(422, f"world: no world named {name!r}; known: {list_worlds()}")
+
+
 def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
     """An evaluation job's parameters, with the world file it runs on; 422 names a bad field."""
-    served = live.world  # the served world counts even outside worlds/
-    if served is not None and served.spec.name == body.world and served.path:
-        world = str(served.path)
-    elif body.world in list_worlds():
-        world = body.world
-    else:
-        raise HTTPException(422, f"world: no world named {body.world!r}; known: {list_worlds()}")
+    world = _world_path(body.world, live)
     try:
         if body.model != "expert":
             load_record(body.model, models_dir, allow_paths=False)  # an id of models_dir only
