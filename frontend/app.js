@@ -1,7 +1,7 @@
 // The teleop page: live state and camera images over /ws, keys captured here and sent back.
 // viser draws the 3D view in the iframe (same origin, proxied by the app), so keys typed while
 // the 3D view has focus are captured as well.
-import { $, option, row, say, typing } from "/static/lib/dom.js";
+import { $, el, option, row, say, typing } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { mountNav } from "/static/lib/nav.js";
 
@@ -78,6 +78,7 @@ function onKeyDown(e) {
   if (!steer && !act) return;
   e.preventDefault();
   if (e.repeat) return;
+  if (!$("intro").hidden) closeIntro();  // a driving key: the person has found the keys
   if (steer) {
     if (!held.has(steer)) { held.add(steer); send({ type: "key", key: steer, down: true }); }
     paintKeys();
@@ -119,9 +120,11 @@ function onState(s) {
   state = s;
   mySeat = s.seat;
   $("hud-command").textContent = `${s.command > 0 ? "+" : ""}${fmt(s.command, 0)}°`;
-  $("hud-driver").textContent = s.driver;
+  const replay = s.replay || null;
+  $("hud-driver").textContent = replay ? `replay of episode ${replay.episode_id}` : s.driver;
   $("hud-speed").textContent = `${fmt(s.speed_mps, 2)} m/s`;
-  $("hud-driving").textContent = s.driving ? "driving" : "paused";
+  $("hud-driving").textContent = replay ? "replaying" : (s.driving ? "driving" : "paused");
+  showReplay(replay, s);
   $("hud-yaw").textContent = `${fmt(s.pose.yaw, 1)}°`;
   $("hud-wall").textContent = `${fmt(s.wall_distance_m, 2)} m`;
   $("hud-recording").textContent = s.recording === null ? "off" : `● episode ${s.recording}`;
@@ -180,6 +183,66 @@ function onFrame(f) {
   paint("cam-depth", f.depth, f.cells.map((row) => row.map(() => false)));
 }
 
+// -- replay --------------------------------------------------------------------------------------
+
+function showReplay(replay, s) {
+  $("replay-banner").hidden = !replay;
+  if (!replay) return;
+  $("replay-text").textContent = `Replaying episode ${replay.episode_id} · frame ${replay.frame} of ${replay.frames}`
+    + ` · ${fmt(replay.t_s, 1)} of ${fmt(replay.seconds, 1)} s · ${fmt(s.speed_mps, 2)} m/s`;
+}
+
+function replayCell(e) {
+  const td = el("td");
+  if (e.status === "recording" || e.frames < 2) return td;
+  const b = el("button", "▶", "replay");
+  b.title = `replay episode ${e.id} in the 3D view`;
+  b.addEventListener("click", async () => {
+    b.blur();
+    try { await postJSON(`/api/episodes/${e.id}/replay`); } catch (err) { say(err.message); }
+  });
+  td.appendChild(b);
+  return td;
+}
+
+// -- first screen: what to do here -----------------------------------------------------------------
+
+const INTRO_SEEN = "rdlnav.drive.intro-closed";
+
+function remembered() {
+  try { return localStorage.getItem(INTRO_SEEN) === "1"; } catch { return false; }
+}
+
+function closeIntro() {
+  $("intro").hidden = true;
+  try { localStorage.setItem(INTRO_SEEN, "1"); } catch { /* private mode: closed for this visit */ }
+}
+
+async function watch(driver) {
+  closeIntro();
+  document.activeElement.blur();  // so that Space pauses rather than clicks the button again
+  if (await post("/api/drive", { driver })) say(`${driver} drives; press Space to pause`);
+}
+
+async function loadShowcase() {
+  const b = $("watch-model");
+  let show;
+  try { show = await getJSON("/api/drive/showcase"); } catch (err) { b.title = err.message; return; }
+  b.textContent = `Watch ${show.label}`;
+  b.disabled = show.model === null;
+  b.title = show.model === null ? show.missing : `model ${show.model.id}${show.model.shipped ? " (comes with rdlnav)" : ""}`;
+  b.dataset.driver = show.model === null ? "" : `model:${show.model.id}`;
+  if (show.model !== null) $("model-select").value = show.model.id;
+}
+
+$("intro").hidden = remembered();
+$("intro-close").addEventListener("click", closeIntro);
+$("intro-drive").addEventListener("click", closeIntro);
+$("intro-open").addEventListener("click", (e) => { $("intro").hidden = false; e.target.blur(); });
+$("watch-expert").addEventListener("click", () => watch("expert"));
+$("watch-model").addEventListener("click", (e) => { if (e.target.dataset.driver) watch(e.target.dataset.driver); });
+$("replay-stop").addEventListener("click", (e) => { post("/api/control", { action: "pause" }); e.target.blur(); });
+
 function onOk(msg) {
   if (msg.action === "record") say(typeof msg.result === "number" ? `recording episode ${msg.result}` : `saved episode ${msg.result.episode_id}: ${msg.result.frames} frames`);
   else if (msg.action === "discard") say(`discarded episode ${msg.result}`);
@@ -196,16 +259,18 @@ async function loadEpisodes() {
   for (const e of rows) {
     const tr = row([e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]);
     tr.dataset.id = e.id;
+    tr.appendChild(replayCell(e));
     $("episodes").appendChild(tr);
   }
 }
 
 async function loadModels() {
   let models;
-  try { models = await getJSON("/api/models"); } catch { return; }
+  try { models = await getJSON("/api/models"); } catch { models = []; }
   for (const m of models) {
-    if (m.kind !== "autoencoder") $("model-select").appendChild(option(m.id, `${m.kind} ${m.id}`));
+    if (m.kind !== "autoencoder") $("model-select").appendChild(option(m.id, `${m.kind} ${m.id}${m.shipped ? " (shipped)" : ""}`));
   }
+  await loadShowcase();  // after the options exist, so that the showcase model is selected
 }
 
 async function loadWorlds() {
