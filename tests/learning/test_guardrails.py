@@ -88,6 +88,15 @@ def test_a_result_far_worse_on_validation_warns() -> None:
     assert "320" in findings[1].message and "400" in findings[1].message
 
 
+def test_a_validation_loss_far_above_its_early_best_warns() -> None:
+    """The shape of RDL on one 87-frame episode: lowest at epoch 11, then up and flat."""
+    curve = [(1, 55.0), (11, 40.0), (101, 250.0), (201, 360.0), (301, 310.0), (401, 295.0)]
+    curve += [(501, 300.0), (600, 298.0)]
+    [finding] = check_result({"train_command_accuracy": 0.78, "val_command_accuracy": 0.9}, curve)
+    assert finding.code == "val_loss_rose"
+    assert "epoch 11 (40)" in finding.message and "7.5 times higher" in finding.message
+
+
 def test_a_good_result_passes() -> None:
     metrics = {"train_command_accuracy": 0.80, "val_command_accuracy": 0.70}
     falling = [(1, 300.0), (11, 200.0), (21, 150.0), (31, 140.0), (41, 139.0)]

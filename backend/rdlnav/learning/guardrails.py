@@ -70,6 +70,7 @@ class GuardrailCfg:
     min_command_share: float = 0.03  # one command on fewer of them than this
     max_accuracy_gap: float = 0.25  # validation accuracy this far under training accuracy
     rising_tolerance: float = 0.05  # validation loss up this much over the last third
+    max_val_loss_ratio: float = 1.5  # validation loss ending this many times above its best
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -98,6 +99,10 @@ class DataSummary:
     def as_dict(self) -> dict[str, Any]:
         """The JSON form."""
         return asdict(self)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _command_name(value: float) -> str:
@@ -143,8 +148,8 @@ def _episodes(s: DataSummary, cfg: GuardrailCfg) -> list[Finding]:
         out.append(
             Finding(
                 code="few_episodes",
-                message=f"{s.train_episodes} training episode(s): the model learns from only "
-                f"{s.train_episodes} drive(s)",
+                message=f"{_count(s.train_episodes, 'training episode')}: the model learns "
+                f"from {'one drive' if s.train_episodes == 1 else 'too few drives'}",
                 advice=f"{_COLLECT}: it records the drive as several episodes",
             )
         )
@@ -259,15 +264,28 @@ def check_result(
                 "validation episodes",
             )
         )
+    return out + _val_loss(val_losses, cfg)
+
+
+def _val_loss(val_losses: Sequence[tuple[int, float]], cfg: GuardrailCfg) -> list[Finding]:
+    """A validation loss that rose at the end, or ended far above its best."""
+    advice = f"more data helps most ({_COLLECT}); fewer epochs give the same model sooner"
     rose = _rising(val_losses, cfg.rising_tolerance)
     if rose is not None:
-        out.append(
-            Finding(
-                code="val_loss_rising",
-                message=f"the validation loss rose from {rose[0]:.4g} to {rose[1]:.4g} over the "
-                "last third of the epochs (the weights of the best epoch were kept)",
-                advice=f"more data helps most ({_COLLECT}); fewer epochs give the same model "
-                "sooner",
-            )
+        message = (
+            f"the validation loss rose from {rose[0]:.4g} to {rose[1]:.4g} over the last third "
+            "of the epochs (the weights of the best epoch were kept)"
         )
-    return out
+        return [Finding(code="val_loss_rising", message=message, advice=advice)]
+    if not val_losses:
+        return []
+    best_epoch, best = min(val_losses, key=lambda p: p[1])
+    end = val_losses[-1][1]
+    if best > 0 and end > cfg.max_val_loss_ratio * best:
+        message = (
+            f"the validation loss was lowest at epoch {best_epoch} ({best:.4g}) and ended "
+            f"{end / best:.1f} times higher ({end:.4g}): the model learned these training frames "
+            f"by heart after epoch {best_epoch}, whose weights were kept"
+        )
+        return [Finding(code="val_loss_rose", message=message, advice=advice)]
+    return []
