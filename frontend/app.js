@@ -122,6 +122,7 @@ function onState(s) {
   $("hud-command").textContent = `${s.command > 0 ? "+" : ""}${fmt(s.command, 0)}°`;
   const replay = s.replay || null;
   $("hud-driver").textContent = replay ? `replay of episode ${replay.episode_id}` : s.driver;
+  $("hud-driver").title = $("hud-driver").textContent;  // a long model id is cut short
   $("hud-speed").textContent = `${fmt(s.speed_mps, 2)} m/s`;
   $("hud-driving").textContent = replay ? "replaying" : (s.driving ? "driving" : "paused");
   showReplay(replay, s);
@@ -174,6 +175,7 @@ function paint(canvasId, b64, cells) {
     const ctx = $(canvasId).getContext("2d");
     ctx.drawImage(img, 0, 0);
     drawGrid(ctx, cells);
+    load3d();
   };
   img.src = `data:image/jpeg;base64,${b64}`;
 }
@@ -259,6 +261,7 @@ async function loadEpisodes() {
   for (const e of rows) {
     const tr = row([e.id, e.world, e.driver, e.operator || "", e.frames, e.status, (e.tags || []).join(", ")]);
     tr.dataset.id = e.id;
+    tr.children[2].title = e.driver;  // a long model id is cut short
     tr.appendChild(replayCell(e));
     $("episodes").appendChild(tr);
   }
@@ -300,6 +303,13 @@ $("rec-form").addEventListener("submit", (e) => { e.preventDefault(); action("re
 
 listen(window);
 window.addEventListener("blur", () => { if (!document.hasFocus()) releaseAll(); });
+// The 3D view's scripts are heavy and share this page's thread (same origin): they start once
+// the cameras show their first picture, or after a second and a half without one.
+function load3d() {
+  const view = $("viser");
+  if (!view.getAttribute("src")) view.src = view.dataset.src;
+}
+setTimeout(load3d, 1500);
 $("viser").addEventListener("load", () => {
   try { listen($("viser").contentWindow); } catch (err) { console.warn("3D view keys unavailable", err); }
 });
