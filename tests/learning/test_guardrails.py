@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from sqlmodel import Session
+from sqlmodel import Session, select
 
 from rdlnav.data import Episode, make_engine
 from rdlnav.learning import EpisodeData, TrainCfg
@@ -118,6 +118,18 @@ def test_the_check_sees_what_training_would_and_honours_validation_marks(tmp_pat
         s.commit()
     out = check_training_data(TrainCfg(), engine=engine)
     assert (out["train_episodes"], out["val_episodes"], out["val_frames"]) == (2, 1, 40)
+    with Session(engine) as s:  # an episode recorded without a frame is left out
+        s.add(Episode(world="tiny", driver="keyboard", control_period_s=0.4, status="complete"))
+        s.commit()
+    assert check_training_data(TrainCfg(), engine=engine)["train_episodes"] == 2
+    with Session(engine) as s:  # every episode marked: nothing is left to train on
+        for ep in s.exec(select(Episode)).all():
+            ep.split = "val"
+            s.add(ep)
+        s.commit()
+    out = check_training_data(TrainCfg(), engine=engine)
+    assert _codes_of(out) == ["unusable"]
+    assert "marked as validation" in out["warnings"][0]["message"]
     out = check_training_data(TrainCfg(episodes="tag=nothing"), engine=engine)
     assert out["train_frames"] == 0 and _codes_of(out) == ["no_episodes"]
     assert "training page" in out["warnings"][0]["advice"]

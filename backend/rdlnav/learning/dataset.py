@@ -196,6 +196,8 @@ def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData
                 continue
             labels = effective(session, ep.id)
             index, commands, included = labels.index, labels.command, labels.included
+            if included.sum() < 2:  # too short to train on (an empty episode has no frames)
+                continue
             rows = session.exec(
                 select(Frame.index, Frame.grid, Frame.expert)
                 .where(Frame.episode_id == ep.id)
@@ -208,8 +210,6 @@ def load_episodes(engine: Engine, selector: EpisodeSelector) -> list[EpisodeData
                 ],
                 dtype=np.float32,
             ).reshape(len(rows), -1)
-            if included.sum() < 2:
-                continue
             out.append(
                 EpisodeData(
                     episode_id=ep.id,

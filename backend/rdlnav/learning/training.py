@@ -31,7 +31,13 @@ from rdlnav.learning.dataset import (
     parse_selector,
     split_episodes,
 )
-from rdlnav.learning.guardrails import NoEpisodes, check_data, check_result, summarise
+from rdlnav.learning.guardrails import (
+    Finding,
+    NoEpisodes,
+    check_data,
+    check_result,
+    summarise,
+)
 from rdlnav.learning.heads import Head, RecurrentHead, build_head
 from rdlnav.learning.inputs import N_GRID, InputPath, frozen_encoder, grid_normalisation
 from rdlnav.learning.kinds import KindSpec, kind_spec
@@ -116,11 +122,14 @@ def check_training_data(cfg: TrainCfg, *, engine: Engine) -> dict[str, Any]:
     """What a run of `cfg` would train on, split as it would be, and its data's warnings."""
     spec = kind_spec(cfg.controller)
     try:
-        episodes = _episodes(engine, parse_selector(cfg.episodes))
+        train_eps, val_eps = _split(cfg, engine, _episodes(engine, parse_selector(cfg.episodes)))
     except NoEpisodes as e:
         summary, findings = summarise([], []), [e.finding()]
+    except DatasetError as e:  # the selection cannot be trained on as it is; the job would fail
+        advice = "change the episodes field, or the episodes' splits in the labeler"
+        found = Finding(code="unusable", message=str(e), advice=advice)
+        summary, findings = summarise([], []), [found]
     else:
-        train_eps, val_eps = _split(cfg, engine, episodes)
         summary, findings = check_data(train_eps, val_eps, memory=spec.memory)
     return summary.as_dict() | {"warnings": [f.as_dict() for f in findings]}
 
