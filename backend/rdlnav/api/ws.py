@@ -9,7 +9,8 @@ client -> server
   {"type": "ping", "t": number}                       (also the dead-man heartbeat)
 server -> client
   {"type": "hello", "client": id, "seat": bool}
-  {"type": "state", ...GET /api/state..., "seat": bool, "seat_holder": id|null, "tabs": n}
+  {"type": "state", ...GET /api/state..., "seat": bool, "seat_holder": id|null, "tabs": n,
+   "replay": {"episode_id", "frame", "frames", "t_s", "seconds", "speed_mps"}|null}
   {"type": "frame", "rgb": base64 JPEG, "depth": base64 JPEG, "cells": 6x8 bools}
   {"type": "pong", "t": number}
   {"type": "ok", "action": ..., "result": ...} | {"type": "error", "error": str}
