@@ -25,6 +25,8 @@ function lossChart(figure, yTitle) {
   };
   const data = [[], [], []];
   const plot = new uPlot(opts, data, figure);
+  // The axis titles are text of the page, in uPlot's axis boxes (it draws its own on the
+  // canvas, where neither a screen reader nor a test can read them); label "" keeps their room.
   const titles = [...plot.root.querySelectorAll(".u-axis")].map((box, i) => {
     const t = el("span", i === 0 ? "epoch" : yTitle, `axis-title ${i === 0 ? "x" : "y"}`);
     box.appendChild(t);
