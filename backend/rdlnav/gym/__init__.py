@@ -9,10 +9,9 @@
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 import gymnasium
+
+from rdlnav._lazy import lazy_exports
 
 ENV_IDS = {
     "rdlnav/WallFollow-v0": {"continuous": False},
@@ -33,14 +32,4 @@ _EXPORTS = {
 __all__ = sorted([*_EXPORTS, "ENV_IDS"])
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

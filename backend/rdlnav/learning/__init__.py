@@ -6,8 +6,7 @@ imported (by the CLI's parser, say) without importing torch.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from rdlnav._lazy import lazy_exports
 
 _EXPORTS = {
     "LearnedController": "controller",
@@ -47,14 +46,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
