@@ -161,12 +161,6 @@ def test_one_episode_warns_before_the_start_and_gives_an_amber_result(
     assert not sideways, "the page scrolls sideways at 1024 px"
 
 
-@pytest.mark.xfail(
-    reason="known bug: a collect job started from the page with the served world chosen "
-    "reported the selector world=train in the full-suite run; the frames, progress and table "
-    "checks passed",
-    strict=False,
-)
 def test_collect_with_the_expert_from_the_page(page: Page, server: str) -> None:
     before = {e["id"] for e in get_json(f"{server}/api/episodes")}
     page.fill("#c-frames", "300")
