@@ -261,3 +261,23 @@ def _depth(f: Frame) -> np.ndarray:
     import cv2
 
     return cv2.imdecode(np.frombuffer(f.depth_png, np.uint8), cv2.IMREAD_UNCHANGED).astype(int)
+
+
+def test_export_reports_each_episode(
+    edited_db: str, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    engine = make_engine(edited_db)
+    seen: list[tuple[int, int]] = []
+    result = export_episodes(
+        engine,
+        episode_ids=[1, 2, 3],
+        fmt="hdf5",
+        out=tmp_path / "h5",
+        on_episode=lambda done, total: seen.append((done, total)),
+    )
+    assert result.episodes == 3
+    assert seen == [(1, 3), (2, 3), (3, 3)]
+    capsys.readouterr()
+    _export(edited_db, tmp_path / "lr")
+    err = capsys.readouterr().err
+    assert "export: 3/3 episodes (100%)" in err, err  # without a terminal: plain lines

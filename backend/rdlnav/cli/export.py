@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from rdlnav.cli.args import add_db, add_json, database, fail
+from rdlnav.cli.progress import Progress
 
 __all__ = ["register"]
 
@@ -30,10 +31,19 @@ def _export(args: argparse.Namespace) -> int:
 
     engine = make_engine(database(args))
     ids = select_episode_ids(engine, parse_selector(args.episodes))
+    progress = Progress("export", len(ids), unit="episodes")
     try:
-        result = export_episodes(engine, episode_ids=ids, fmt=args.format, out=Path(args.out))
+        result = export_episodes(
+            engine,
+            episode_ids=ids,
+            fmt=args.format,
+            out=Path(args.out),
+            on_episode=lambda done, _total: progress.update(done),
+        )
     except (FileExistsError, ExportError) as e:
         return fail(e)
+    finally:
+        progress.close()
     print(
         f"exported {result.episodes} episodes, {result.frames} frames ({result.format}) "
         f"to {result.path}"
