@@ -1,6 +1,7 @@
 // The teleop page: live state and camera images over /ws, keys captured here and sent back.
 // viser draws the 3D view in the iframe (same origin, proxied by the app), so keys typed while
 // the 3D view has focus are captured as well.
+import { openCard } from "/static/lib/card.js";
 import { $, el, option, row, say, typing } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { mountNav } from "/static/lib/nav.js";
@@ -124,7 +125,7 @@ function onState(s) {
   $("hud-driver").textContent = replay ? `replay of episode ${replay.episode_id}` : s.driver;
   $("hud-driver").title = $("hud-driver").textContent;  // a long model id is cut short
   $("hud-speed").textContent = `${fmt(s.speed_mps, 2)} m/s`;
-  $("hud-driving").textContent = replay ? "replaying" : (s.driving ? "driving" : "paused");
+  $("hud-driving").textContent = replay ? `replaying frame ${replay.frame} of ${replay.frames}` : (s.driving ? "driving" : "paused");
   showReplay(replay, s);
   $("hud-yaw").textContent = `${fmt(s.pose.yaw, 1)}°`;
   $("hud-wall").textContent = `${fmt(s.wall_distance_m, 2)} m`;
@@ -220,21 +221,28 @@ function closeIntro() {
   try { localStorage.setItem(INTRO_SEEN, "1"); } catch { /* private mode: closed for this visit */ }
 }
 
-async function watch(driver) {
+async function watch(driver, world = null) {
   closeIntro();
   document.activeElement.blur();  // so that Space pauses rather than clicks the button again
-  if (await post("/api/drive", { driver })) say(`${driver} drives; press Space to pause`);
+  if (world) say(`loading the ${world} world…`);
+  const where = world ? ` on the ${world} world` : "";
+  if (await post("/api/drive", world ? { driver, world } : { driver })) say(`${driver} drives${where}; press Space to pause`);
 }
 
 async function loadShowcase() {
   const b = $("watch-model");
   let show;
   try { show = await getJSON("/api/drive/showcase"); } catch (err) { b.title = err.message; return; }
+  const world = show.world[0].toUpperCase() + show.world.slice(1);
   b.textContent = `Watch ${show.label}`;
   b.disabled = show.model === null;
   b.title = show.model === null ? show.missing : `model ${show.model.id}${show.model.shipped ? " (comes with rdlnav)" : ""}`;
   b.dataset.driver = show.model === null ? "" : `model:${show.model.id}`;
+  b.dataset.world = show.world;
+  $("watch-note").textContent = show.model === null ? show.missing
+    : `${show.label} drives on the ${world} world, a world it never trained on (the world changes to ${show.world}).`;
   if (show.model !== null) $("model-select").value = show.model.id;
+  $("model-card-open").disabled = !$("model-select").value;
 }
 
 $("intro").hidden = remembered();
@@ -242,7 +250,7 @@ $("intro-close").addEventListener("click", closeIntro);
 $("intro-drive").addEventListener("click", closeIntro);
 $("intro-open").addEventListener("click", (e) => { $("intro").hidden = false; e.target.blur(); });
 $("watch-expert").addEventListener("click", () => watch("expert"));
-$("watch-model").addEventListener("click", (e) => { if (e.target.dataset.driver) watch(e.target.dataset.driver); });
+$("watch-model").addEventListener("click", (e) => { if (e.target.dataset.driver) watch(e.target.dataset.driver, e.target.dataset.world); });
 $("replay-stop").addEventListener("click", (e) => { post("/api/control", { action: "pause" }); e.target.blur(); });
 
 function onOk(msg) {
@@ -297,7 +305,8 @@ $("drive-model").addEventListener("click", () => {
   post("/api/drive", { driver: `model:${id}` });
   $("drive-model").blur();
 });
-$("model-select").addEventListener("change", (e) => e.target.blur());
+$("model-select").addEventListener("change", (e) => { e.target.blur(); $("model-card-open").disabled = !e.target.value; });
+$("model-card-open").addEventListener("click", (e) => { e.target.blur(); if ($("model-select").value) openCard($("model-select").value); });
 $("take-seat").addEventListener("click", () => send({ type: "seat", take: true }));
 $("rec-form").addEventListener("submit", (e) => { e.preventDefault(); action("record"); document.activeElement.blur(); });
 

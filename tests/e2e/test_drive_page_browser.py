@@ -134,15 +134,18 @@ def test_a_replay_says_so_and_stop_ends_it(server: str, browser: Browser) -> Non
     page.click("#intro-close")
     page.click("#episodes tr[data-id='1'] button.replay")
     page.wait_for_selector("#replay-banner", state="visible")
-    _hud(page, "driving", "replaying")
     _hud(page, "driver", "replay of episode 1")
+    page.wait_for_function(
+        "/^replaying frame [0-9]+ of 40$/.test(document.querySelector('#hud-driving').textContent)"
+    )
     page.wait_for_function(
         "/Replaying episode 1 · frame ([3-9]|[1-3][0-9]) of 40/"
         ".test(document.querySelector('#replay-text').textContent)",
         timeout=20_000,
     )
     state = get_json(f"{server}/api/state")
-    assert state["replaying"] == 1
+    assert state["replaying"] == 1 and state["replay"]["episode_id"] == 1
+    assert state["replay"]["frames"] == 40 and 1 <= state["replay"]["frame"] <= 40
     speed = float(page.inner_text("#hud-speed").split()[0])
     assert speed > 0.05, "the HUD shows the replayed robot's speed"
     page.click("#replay-stop")
@@ -213,9 +216,13 @@ def test_watch_rdl_drives_the_shipped_model(tmp_path: Path, browser: Browser) ->
         button = page.locator("#watch-model")
         page.wait_for_function("!document.querySelector('#watch-model').disabled")
         assert button.inner_text() == "Watch RDL"
+        note = page.inner_text("#watch-note")
+        assert "RDL drives on the Test world, a world it never trained on" in note
         button.click()
-        _hud(page, "driver", f"model:{shipped}", timeout=10_000)
+        _hud(page, "driver", f"model:{shipped}", timeout=30_000)
         _hud(page, "driving", "driving", timeout=10_000)
+        assert get_json(f"{base}/api/state")["world"] == "test", "one click: world and driver"
+        page.wait_for_function("document.querySelector('#world').value === 'test'")
         _moves(base)
         page.context.close()
     finally:

@@ -11,7 +11,8 @@ import pytest
 from rdlnav.data import make_engine
 from rdlnav.live import LiveCfg, LiveSession, SessionError
 from rdlnav.live import commands as cmd
-from tests.conftest import write_world
+from rdlnav.world import WorldFileError
+from tests.conftest import TINY_WORLD, write_world
 
 
 @pytest.fixture
@@ -34,6 +35,24 @@ def test_a_driver_it_cannot_use_is_refused_with_the_reason(live: LiveSession) ->
     assert live.state["driver"] == "keyboard" and not live.state["driving"]
     live.call(cmd.SetDriver(driver="expert"))
     assert live.state["driver"] == "expert" and live.state["driving"]
+
+
+def test_a_driver_with_a_world_switches_world_and_driver_in_one_step(
+    live: LiveSession, tmp_path: Path
+) -> None:
+    other = tmp_path / "other"
+    other.mkdir()
+    path = write_world(other, text=TINY_WORLD.format(extra_terrain="").replace("tiny", "other"))
+    version = live.world_version
+    live.call(cmd.SetDriver(driver="expert", world=str(path)))
+    s = live.state
+    assert s["world"] == "other" and s["driver"] == "expert" and s["driving"]
+    assert live.world_version == version + 1
+    live.call(cmd.SetDriver(driver="keyboard", world=str(path)))
+    assert live.world_version == version + 1, "the world it is on is not loaded again"
+    with pytest.raises(WorldFileError, match="nowhere"):
+        live.call(cmd.SetDriver(driver="expert", world=str(tmp_path / "nowhere.toml")))
+    assert live.alive and live.state["world"] == "other" and live.state["driver"] == "keyboard"
 
 
 def test_a_caller_that_stops_waiting_does_not_stop_the_simulation(live: LiveSession) -> None:

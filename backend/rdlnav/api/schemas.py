@@ -34,6 +34,7 @@ __all__ = [
     "RecordingStart",
     "RecordingStarted",
     "RecordingStopped",
+    "ReplayPublic",
     "ReplayStarted",
     "StatePublic",
     "Tag",
@@ -59,6 +60,9 @@ Tags = Annotated[list[Tag], Field(max_length=MAX_TAGS)]
 
 class DriveRequest(_In):
     driver: str = Field(description='"keyboard", "expert", "random" or "model:ID"', max_length=200)
+    world: str | None = Field(
+        default=None, max_length=200, description="a world of worlds/ to load first, in one step"
+    )
 
 
 class ControlRequest(_In):
@@ -109,6 +113,17 @@ class PosePublic(BaseModel):
     yaw: float = Field(description="degrees")
 
 
+class ReplayPublic(BaseModel):
+    """Where a replay shown in the 3D view is."""
+
+    episode_id: int
+    frame: int = Field(description="the recorded frame shown, counting from 1")
+    frames: int = Field(description="the episode's recorded frames")
+    t_s: float = Field(description="replayed time, seconds")
+    seconds: float = Field(description="the episode's length, seconds")
+    speed_mps: float = Field(description="the replayed robot's recorded ground speed")
+
+
 class StatePublic(BaseModel):
     """The live robot, as `GET /api/state` returns it."""
 
@@ -120,6 +135,7 @@ class StatePublic(BaseModel):
     takeover: bool = Field(description="a person holds a key while a model drives")
     intervention: int | None = Field(description="episode recording the current takeover")
     replaying: int | None = Field(default=None, description="episode being replayed in 3D")
+    replay: ReplayPublic | None = Field(default=None, description="the replay shown, or null")
     recording: int | None = Field(description="id of the episode being recorded, or null")
     episode_frames: int
     steps: int

@@ -47,9 +47,11 @@ class Action(_Base):
 
 @dataclass(kw_only=True)
 class SetDriver(_Base):
-    """Choose who drives the live robot (keyboard, expert, random) and start driving."""
+    """Choose who drives the live robot (keyboard, expert, random, model:ID) and start driving;
+    with `world`, load that world first (recording stops), all in one step."""
 
     driver: str
+    world: str | None = None
 
 
 @dataclass(kw_only=True)

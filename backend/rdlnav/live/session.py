@@ -288,6 +288,12 @@ class LiveSession:
         w.controller.reset()
         w.running = True
 
+    def _switch_world(self, name: str) -> str:
+        """Close the recording and load another world; its name."""
+        self.recordings.close()
+        self._load(name)
+        return self._live.world.spec.name
+
     # -- commands --------------------------------------------------------------------------------
 
     def _handle(self, c: cmd.Command) -> Any:
@@ -309,7 +315,9 @@ class LiveSession:
             case cmd.Action(kind="next_start"):
                 self._place((w.run.start_index + 1) % len(w.world.spec.starts))
             case cmd.SetDriver():
-                self._set_driver(w, c.driver)
+                if c.world is not None and not w.is_world(c.world):
+                    self._switch_world(c.world)
+                self._set_driver(self._live, c.driver)
             case cmd.StartRecording():
                 episode_id = self.recordings.start(w, c)
                 self._error = None  # a new recording: an earlier one's failure is history
@@ -319,9 +327,7 @@ class LiveSession:
             case cmd.DiscardRecording():
                 return self.recordings.discard()
             case cmd.SwitchWorld():
-                self.recordings.close()
-                self._load(c.world)
-                return self._live.world.spec.name
+                return self._switch_world(c.world)
             case cmd.Replay():
                 return self._start_replay(c)
             case cmd.DeadMan():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from rdlnav.control import Controller
 from rdlnav.learning.drivers import MODEL_PREFIX
@@ -48,3 +49,10 @@ class WorldState:
     def model_driving(self) -> bool:
         """A learned model drives (a held key may be taking over from it)."""
         return self.driver_name.startswith(MODEL_PREFIX)
+
+    def is_world(self, name: str) -> bool:
+        """Whether `name` (a world name or a world file's path) names the world loaded."""
+        path = self.world.path
+        return name == self.world.spec.name or (
+            path is not None and Path(name).resolve() == path.resolve()
+        )

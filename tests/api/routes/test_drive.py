@@ -97,7 +97,7 @@ def test_the_model_to_watch_is_the_newest_shipped_else_the_newest(
     client: TestClient, tmp_path: Path
 ) -> None:
     none = client.get("/api/drive/showcase").json()
-    assert none["model"] is None and none["label"] == "RDL"
+    assert none["model"] is None and none["label"] == "RDL" and none["world"] == "test"
     assert "train one on the Train & models page" in none["missing"]
     models = tmp_path / "m"
     save_autoencoder(models, created_at="2026-03-01T00:00:00+00:00")  # newer, another kind
@@ -112,3 +112,16 @@ def test_the_model_to_watch_is_the_newest_shipped_else_the_newest(
         "created_at": "2026-01-02T00:00:00+00:00",
     }
     assert pick["missing"] is None
+
+
+def test_a_driver_with_a_world_loads_it_first_and_a_bad_world_is_refused(
+    client: TestClient,
+) -> None:
+    r = client.post("/api/drive", json={"driver": "expert", "world": "nowhere"})
+    assert r.status_code == 422 and "world" in r.text and "nowhere" in r.text, r.text
+    assert "test" in r.text, "the refusal lists the worlds there are"
+    assert client.get("/api/state").json()["world"] == "tiny", "nothing changed"
+    r = client.post("/api/drive", json={"driver": "model:missing", "world": "tiny"})
+    assert r.status_code == 409 and "no model 'missing'" in r.text
+    s = client.post("/api/drive", json={"driver": "expert", "world": "test"}).json()
+    assert s["world"] == "test" and s["driver"] == "expert" and s["driving"]

@@ -47,7 +47,10 @@ def test_replay_moves_the_robot_along_the_recorded_poses(lab: tuple[TestClient, 
     assert r.status_code == 200 and r.json()["frames"] == 40
     time.sleep(1.0)
     s = client.get("/api/state").json()
-    assert not s["driving"]
+    assert not s["driving"] and s["replaying"] == 1
+    replay = s["replay"]
+    assert replay["episode_id"] == 1 and replay["frames"] == 40, "the state says what is replayed"
+    assert 2 <= replay["frame"] <= 6 and 0.5 <= replay["t_s"] <= 1.5
     dist = [
         ((x - s["pose"]["x"]) ** 2 + (y - s["pose"]["y"]) ** 2) ** 0.5
         for x, y in zip(tracks["x"], tracks["y"], strict=True)

@@ -16,14 +16,18 @@ from rdlnav.api.schemas import (
     RecordingStopped,
     StatePublic,
 )
+from rdlnav.evaluation.reproduce import FULL
 from rdlnav.learning import list_models
 from rdlnav.learning.drivers import DriverError, parse_driver
 from rdlnav.learning.kinds import KINDS, METHOD
+from rdlnav.live import LiveSession
 from rdlnav.live import commands as cmd
+from rdlnav.world import list_worlds
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api")
+SHOWCASE_WORLD = FULL.test_world  # controllers are judged there; none has trained on it
 
 
 class ShowcaseModel(BaseModel):
@@ -42,6 +46,7 @@ class Showcase(BaseModel):
         description="its newest shipped model, else its newest model, else null"
     )
     missing: str | None = Field(description="how to get one, when there is none")
+    world: str = Field(description="the world it drives in: the Test world, never trained on")
 
 
 @router.get("/state")
@@ -52,13 +57,24 @@ def state(live: LiveDep) -> StatePublic:
 
 @router.post("/drive")
 async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
-    """Hand the robot to a driver (keyboard, expert, random or model:ID) and start driving."""
+    """Hand the robot to a driver (keyboard, expert, random or model:ID) and start driving;
+    with `world`, load that world first, in the same step."""
     try:
         driver = parse_driver(body.driver)
     except DriverError as e:
         raise HTTPException(422, f"driver: {e}") from None
-    await run_command(live, cmd.SetDriver(driver=driver))
+    _check_world(body.world, live)
+    await run_command(live, cmd.SetDriver(driver=driver, world=body.world), timeout=120)
     return StatePublic.model_validate(live.state)
+
+
+def _check_world(name: str | None, live: LiveSession) -> None:
+    """A 422 unless `name` is None, the served world or a world of worlds/."""
+    served = live.world.spec.name if live.world is not None else None
+    if name is not None and name != served and name not in list_worlds():
+        raise HTTPException(
+            422, f"world: no world named {name!r} in worlds/; known: {list_worlds()}"
+        )
 
 
 @router.post("/control")
@@ -86,7 +102,8 @@ async def recording_stop(live: LiveDep) -> RecordingStopped:
 
 @router.get("/drive/showcase")
 def showcase(models_dir: ModelsDirDep) -> Showcase:
-    """The model of the paper's method to watch: the newest shipped one, else the newest."""
+    """The model of the paper's method to watch, the newest shipped one, else the newest, and
+    the world to watch it in (the Test world)."""
     models = list_models(models_dir, METHOD)
     pick = next((m for m in models if m.shipped), models[0] if models else None)
     label = KINDS[METHOD].label
@@ -98,6 +115,7 @@ def showcase(models_dir: ModelsDirDep) -> Showcase:
                 f"no {label} model yet: train one on the Train & models page "
                 f"(or run `rdlnav train --controller {METHOD}`)"
             ),
+            world=SHOWCASE_WORLD,
         )
     found = ShowcaseModel(id=pick.id, shipped=pick.shipped, created_at=pick.created_at)
-    return Showcase(label=label, model=found, missing=None)
+    return Showcase(label=label, model=found, missing=None, world=SHOWCASE_WORLD)
