@@ -77,8 +77,16 @@ async function loadTable() {
   }
   const open = episode ? ` · episode ${episode.id} open` : " · click a row to open it";
   $("episodes-summary").textContent = `${rows.length} shown${open}`;
-  if (!rows.length) body.appendChild(row(["", "no episodes here: record one on the drive page"]));
+  if (!rows.length) body.appendChild(emptyRow(q.size > 1));
   return rows;
+}
+
+/** The table's one row when it has none: a cell across every column that says why. */
+function emptyRow(filtered) {
+  const td = el("td", filtered ? "no episode matches these filters" : "no episodes yet: record one on the drive page", "empty-row");
+  td.colSpan = document.querySelectorAll("#episodes-table thead th").length;
+  const tr = el("tr"); tr.appendChild(td);
+  return tr;
 }
 
 const checked = () => [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));

@@ -1,5 +1,6 @@
 // Training page: collect demonstrations with the expert, check the data, start training jobs,
 // follow one live over server-sent events (progress, loss charts, warnings), list jobs and models.
+import { openCard, shippedBadge } from "/static/lib/card.js";
 import { $, el, option, row, say } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { active, fmtTime, jobPanel, progressText } from "/static/lib/jobs.js";
@@ -150,7 +151,10 @@ function modelRow(m) {
   const mm = m.metrics || {};
   const mse = mm.val_mse !== undefined && mm.val_mse !== null ? mm.val_mse.toFixed(1) : (mm.val_reconstruction_mse?.toFixed?.(3) ?? "–");
   const tr = row([m.id, m.kind, mse, pct(mm.val_command_accuracy), mm.train_frames ?? mm.frames ?? "–"]);
+  if (m.shipped) tr.children[0].append(" ", shippedBadge());
   const td = el("td");
+  const card = el("button", "Card"); card.title = "the model card: data, seed, how it was made, its evaluation";
+  card.onclick = () => openCard(m.id); td.appendChild(card);
   if (m.kind !== "autoencoder") {
     const b = el("button", "Drive"); b.onclick = () => drive(m.id); td.appendChild(b);
     const e = el("a", " Evaluate"); e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);

@@ -21,6 +21,14 @@ VISIBLE_IMAGES = """[...document.querySelectorAll('img')]
     .filter(i => i.getClientRects().length > 0)
     .map(i => [i.id, i.complete && i.naturalWidth > 0])"""
 
+# The empty table's one cell: its text, its span, the header's columns, its share of the width.
+EMPTY_ROW = """(() => {
+  const td = document.querySelector('#episodes td.empty-row');
+  return { text: td.textContent, span: td.colSpan,
+    columns: document.querySelectorAll('#episodes-table thead th').length,
+    width: td.getBoundingClientRect().width / td.closest('table').getBoundingClientRect().width };
+})()"""
+
 
 def _boxes(page: Page) -> dict[str, dict[str, float]]:
     """Each element of IN_VIEW's place in the viewport, in CSS pixels."""
@@ -54,6 +62,13 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
             hint = page.inner_text("#empty")
             images_before = page.evaluate(VISIBLE_IMAGES)
             sideways_before = page.evaluate(SIDEWAYS)
+            page.fill("#f-tag", "no-such-tag")
+            page.dispatch_event("#f-tag", "change")
+            page.wait_for_selector("#episodes td.empty-row")
+            nothing = page.evaluate(EMPTY_ROW)
+            page.fill("#f-tag", "")
+            page.dispatch_event("#f-tag", "change")
+            page.wait_for_selector("#episodes tr[data-id]")
             _open_first_episode(page)
             empty_after = page.is_visible("#empty")
             images_after = page.evaluate(VISIBLE_IMAGES)
@@ -62,6 +77,9 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+    assert nothing["text"] == "no episode matches these filters"
+    assert nothing["span"] == nothing["columns"] == 14, "the empty row spans the whole table"
+    assert nothing["width"] > 0.95, f"it fills {nothing['width']:.0%} of the table's width"
     assert not editor_shown and canvases_shown == 0, "no black canvases before an episode"
     assert "Pick an episode from the table" in hint
     assert images_before == [], "no image, so no broken image, before an episode is open"
