@@ -1,4 +1,5 @@
-// Evaluation page: start evaluation jobs, follow them, Table I beside the paper, leaderboard.
+// Evaluation page: start evaluation jobs, follow them, Table I beside the paper, the same
+// controllers on every world and pooled, leaderboard.
 import { $, el, option, row, say } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { active, jobPanel } from "/static/lib/jobs.js";
@@ -7,6 +8,10 @@ import { mountNav } from "/static/lib/nav.js";
 let paperKinds = new Set();  // Table I columns that have the paper's numbers beside them
 
 const pm = (m, s) => `${m.toFixed(1)} ± ${s.toFixed(1)}`;
+/** A Table I cell: mean ± std over seeds, and its 95% bootstrap interval where it has one. */
+const pmci = (c) => pm(c.mean, c.std) + (c.ci ? ` [${c.ci[0].toFixed(1)}, ${c.ci[1].toFixed(1)}]` : "");
+const pval = (c) => (c.p_value == null ? "" : ` (p = ${c.p_value.toFixed(3)})`);
+const PAPER_ROWS = ["falling", "too_near_wall"];  // the counters the paper reports
 
 const panel = jobPanel({
   keep: (j) => j.kind === "eval",
@@ -23,7 +28,7 @@ function renderTable(data) {
   const t = data.table, table = $("table-one");
   table.innerHTML = "";
   const head = el("tr");
-  head.appendChild(el("th", "failure (mean ± std per run)"));
+  head.appendChild(el("th", "failure (mean ± std [95% CI] per run)"));
   for (const c of t.columns) {
     head.appendChild(el("th", `${c.label} (${t.runs[c.key]} runs${lengths(t, c.key, " × ")})`));
     if (paperKinds.has(c.key)) head.appendChild(el("th", `${c.label} paper`, "paper"));
@@ -34,7 +39,7 @@ function renderTable(data) {
     const tr = el("tr"); tr.appendChild(el("td", r.label));
     for (const c of t.columns) {
       const cell = r.cells[c.key];
-      tr.appendChild(el("td", pm(cell.mean, cell.std)));
+      tr.appendChild(el("td", pmci(cell)));
       if (paperKinds.has(c.key)) tr.appendChild(el("td", cell.paper === null ? "–" : String(cell.paper), "paper"));
     }
     body.appendChild(tr);
@@ -46,7 +51,40 @@ function renderTable(data) {
   if (data.claim.holds === null) $("claim").appendChild(el("li", `The paper's claim: ${data.claim.why}.`));
   for (const c of data.claim.checks) $("claim").appendChild(el("li", `${c.holds ? "✔" : "✘"} ${c.check}: ${c.detail}`, c.holds ? "ok" : "bad"));
   $("figures").innerHTML = "";
-  for (const id of data.evaluations) showFigure(id);
+  for (const f of data.figures) showFigure(f.id, false, f.url);
+  renderWorlds(data.per_world, data.world);
+}
+
+/** The chosen evaluations on every world they cover and pooled: the paper's counters per
+ * controller, and the claim's checks with their p-values on each. */
+function renderWorlds(perWorld, current) {
+  const worlds = Object.keys(perWorld), table = $("per-world");
+  table.innerHTML = "";
+  $("worlds-card").hidden = worlds.length <= 2;  // one world and its pooled copy
+  if (worlds.length <= 2) return;
+  const name = (w) => (w === "pooled" ? "all worlds pooled" : w === current ? `${w} (shown above)` : w);
+  const head = el("tr");
+  for (const text of ["controller", "failure (mean ± std [95% CI] per run)", ...worlds.map(name)]) head.appendChild(el("th", text));
+  const thead = el("thead"); thead.appendChild(head); table.appendChild(thead);
+  const body = el("tbody"), kinds = [];
+  for (const w of worlds) for (const c of perWorld[w].table.columns) if (!kinds.some((k) => k.key === c.key)) kinds.push(c);
+  for (const kind of kinds) {
+    for (const key of PAPER_ROWS) {
+      const tr = el("tr"); tr.appendChild(el("td", kind.label));
+      const rowOf = (w) => perWorld[w].table.rows.find((r) => r.key === key);
+      tr.appendChild(el("td", rowOf(worlds[0]).label));
+      for (const w of worlds) { const c = rowOf(w).cells[kind.key]; tr.appendChild(el("td", c ? pmci(c) : "–")); }
+      body.appendChild(tr);
+    }
+  }
+  table.appendChild(body);
+  $("world-claims").innerHTML = "";
+  for (const w of worlds) {
+    const claim = perWorld[w].claim;
+    if (claim.holds === null) continue;
+    const checks = claim.checks.map((c) => `${c.holds ? "✔" : "✘"} ${c.check}${pval(c)}`).join("; ");
+    $("world-claims").appendChild(el("li", `${name(w)}: ${checks}`, claim.holds ? "ok" : "bad"));
+  }
 }
 
 /** " × 200 steps" for a column whose runs say how long they were, else "". */
@@ -71,9 +109,9 @@ function showSteps(t) {
   }
 }
 
-function showFigure(id, first) {
+function showFigure(id, first, url) {
   const fig = el("figure");
-  const img = el("img"); img.src = `/api/evaluations/${encodeURIComponent(id)}/figure.png`; img.alt = `trajectories of ${id}`; img.loading = "lazy";
+  const img = el("img"); img.src = url || `/api/evaluations/${encodeURIComponent(id)}/figure.png`; img.alt = `trajectories of ${id}`; img.loading = "lazy";
   fig.appendChild(img); fig.appendChild(el("figcaption", id));
   if (first) $("figures").prepend(fig); else $("figures").appendChild(fig);
 }

@@ -34,10 +34,11 @@ def test_an_evaluation_document_keeps_its_keys_in_order() -> None:
         path="/tmp/ev",
     )
     doc = record.as_dict()
-    keys = "id model controller world group config runs mean std created_at wall_s".split()
-    assert list(doc) == keys
-    assert doc["config"] == {"runs": 2, "steps": 10, "seed": 0, "mode": None}
+    keys = "id model controller world group config runs mean std ci seeds created_at wall_s"
+    assert list(doc) == keys.split()
+    assert doc["config"] == {"runs": 2, "steps": 10, "seed": 0, "mode": None, "starts": None}
     assert doc["mean"]["failures"]["falling"] == 2.0 and doc["std"]["pits_met"] == 0.0
+    assert doc["ci"]["failures"]["falling"] == [1.0, 3.0] and doc["seeds"] == 2
     shown = record.public()
     assert list(shown) == [*(k for k in doc if k != "runs"), "path", "runs"]
     assert shown["path"] == "/tmp/ev" and "events" not in shown["runs"][0]
@@ -58,3 +59,20 @@ def test_a_pooled_evaluation_names_its_models_and_has_no_wall_time() -> None:
     doc = record.as_dict()
     assert list(doc)[:3] == ["id", "model", "models"] and "wall_s" not in doc
     assert record.public() == public(doc)
+
+
+def test_an_evaluation_on_several_worlds_names_them() -> None:
+    runs = [_run(0, 1) | {"world": "a"}, _run(1, 3) | {"world": "b"}]
+    record = evaluation_record(
+        eval_id="expert-a+b-s0-1x10",
+        model="expert",
+        controller="expert",
+        world="a+b",
+        worlds=["a", "b"],
+        group=None,
+        config=EvalConfig(runs=1, steps=10, seed=0),
+        runs=runs,
+    )
+    doc = record.as_dict()
+    assert list(doc)[2:6] == ["controller", "world", "worlds", "group"]
+    assert doc["worlds"] == ["a", "b"] and [r["world"] for r in doc["runs"]] == ["a", "b"]

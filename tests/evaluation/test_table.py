@@ -27,10 +27,19 @@ def test_table_one_and_the_claim_check() -> None:
     falls = table["rows"][0]
     assert falls["key"] == "falling" and falls["cells"]["sdl"]["mean"] == 12.0
     assert falls["cells"]["sdl"]["std"] == 1.0 and falls["cells"]["rdl"]["paper"] == 1.6
-    assert check_claim(table)["holds"] is True
+    assert falls["cells"]["sdl"]["ci"] == [11.0, 13.0] and falls["cells"]["sdl"]["seeds"] == 3
+    claim = check_claim(table)
+    assert claim["holds"] is True
+    # Falls: 3 seeds against 3, fully apart: 2 of the 20 splits; too near: equal means, p = 1.
+    assert [c["p_value"] for c in claim["checks"]] == [0.1, 1.0, 0.1, 0.1]
+    assert "permutation test p = 0.100 over 3 and 3 seeds" in claim["checks"][0]["detail"]
     md = markdown_table(table)
-    assert "| Falling and losing balance (events) | 12.0 ± 1.0 | 13 | 2.0 ± 1.0 | 1.6 |" in md
-    assert "| Too near to wall (steps) |" in md and "Caveat" not in md
+    row = (
+        "| Falling and losing balance (events) | 12.0 ± 1.0 [11.0, 13.0] | 13 "
+        "| 2.0 ± 1.0 [1.0, 3.0] | 1.6 |"
+    )
+    assert row in md and "| Too near to wall (steps) |" in md and "Caveat" not in md
+    assert "[lo, hi] is the 95% bootstrap interval of the mean over seeds" in md
     # Overlapping spreads: the margin is not beyond the run-to-run spread.
     close = table_one(
         {

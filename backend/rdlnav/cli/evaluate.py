@@ -20,9 +20,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     ev = sub.add_parser("eval", help="evaluate a controller: N runs, Table I counts, figure")
     ev.add_argument("--model", required=True, help="expert, a model id, or a model folder")
     add_world(ev, default="test")
-    ev.add_argument("--runs", type=positive_int, default=5)
+    ev.add_argument(
+        "--worlds",
+        type=_names,
+        default=None,
+        help="several worlds, comma-separated (test,gen:101): the runs on each (replaces --world)",
+    )
+    ev.add_argument("--runs", type=positive_int, default=5, help="runs per world")
     ev.add_argument("--steps", type=positive_int, default=1800)
     ev.add_argument("--seed", type=int, default=0, help="run i starts at start pose seed+i")
+    ev.add_argument(
+        "--starts",
+        type=_starts,
+        default=None,
+        help="start poses, comma-separated (0,1): one run from each on every world "
+        "(replaces --runs)",
+    )
     add_mode(ev)
     ev.add_argument(
         "--workers", type=positive_int, default=None, help="parallel runs (default: one per core)"
@@ -42,10 +55,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     rp.set_defaults(func=_reproduce)
 
 
+def _names(text: str) -> list[str]:
+    """An argparse type: comma-separated world names or files, none empty."""
+    names = [t.strip() for t in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"an empty world name in {text!r}")
+    return names
+
+
+def _starts(text: str) -> list[int]:
+    """An argparse type: comma-separated start pose indices (0 or more)."""
+    try:
+        starts = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"start poses are integers: {text!r}") from None
+    if any(s < 0 for s in starts):
+        raise argparse.ArgumentTypeError(f"start poses are indices from 0: {text!r}")
+    return starts
+
+
 def _run_line(run: dict[str, Any]) -> str:
     f = run["failures"]
     return (
-        f"eval: run {run['run']} (start {run['start']}): {run['steps']} steps, "
+        f"eval: run {run['run']} ({run['world']}, start {run['start']}): {run['steps']} steps, "
         f"{run['distance_m']:.0f} m, {run['pits_met']} pits met, falls {f['falling']}, "
         f"lost {f['lost_trajectory']}, "
         f"too near {f['too_near_wall']} in {run['wall_s']:.0f} s"
@@ -68,34 +100,51 @@ def _run_printer(runs: int) -> Callable[[dict[str, Any]], None]:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from rdlnav.evaluation import evaluate
-    from rdlnav.evaluation.table import markdown_table, table_one
+    from rdlnav.evaluation import EvalError, evaluate
     from rdlnav.settings import get_settings
 
     settings = get_settings()
-    record = evaluate(
-        args.model,
-        args.world,
-        models_dir=settings.models_dir,
-        worlds_dir=settings.worlds_dir,
-        runs=args.runs,
-        steps=args.steps,
-        seed=args.seed,
-        mode=args.mode,
-        workers=args.workers,
-        out_dir=Path(args.out) if args.out else None,
-        group=args.group,
-        on_run=_run_printer(args.runs),
-    )
-    print(
-        f"{record.controller} {record.model} on {record.world}: "
-        f"{args.runs} runs x {args.steps} steps"
-    )
-    print(markdown_table(table_one({record.controller: record.runs})))
-    print(f"results: {record.path}/results.json, figure: {record.path}/trajectories.png")
+    worlds = args.worlds or [args.world]
+    runs = len(args.starts) if args.starts else args.runs
+    try:
+        record = evaluate(
+            args.model,
+            worlds,
+            models_dir=settings.models_dir,
+            worlds_dir=settings.worlds_dir,
+            runs=runs,
+            steps=args.steps,
+            seed=args.seed,
+            starts=args.starts,
+            mode=args.mode,
+            workers=args.workers,
+            out_dir=Path(args.out) if args.out else None,
+            group=args.group,
+            on_run=_run_printer(runs * len(worlds)),
+        )
+    except EvalError as e:
+        return fail(e)
+    _print_tables(record)
+    print(f"results: {record.path}/results.json, figures: {record.path}/trajectories*.png")
     if args.json:
         print(json.dumps(record.public()))
     return 0
+
+
+def _print_tables(record: Any) -> None:
+    """Table I of the runs on each world, and with several worlds of all of them pooled."""
+    from rdlnav.evaluation.table import markdown_table
+    from rdlnav.evaluation.worlds import POOLED, tables_by_world
+
+    cfg = record.config
+    tables = tables_by_world({record.controller: record.runs}, default_world=record.world)
+    for world, t in tables.items():
+        if world == POOLED and len(tables) == 2:
+            continue  # one world: pooled is that world again
+        where = "all worlds pooled" if world == POOLED else world
+        runs = t["table"]["runs"][record.controller]
+        print(f"{record.controller} {record.model} on {where}: {runs} runs x {cfg.steps} steps")
+        print(markdown_table(t["table"]))
 
 
 def _reproduce_out(args: argparse.Namespace) -> Path:

@@ -1,17 +1,22 @@
-"""One evaluation: a controller, a world, N runs; its results file, its figure, the store of all.
+"""One evaluation: a controller, one world or several, N runs on each; its results file, its
+figures, the store of all.
 
 An evaluation lives in a folder of its own (by default `models/evaluations/<id>/`) holding
-`results.json` and `trajectories.png`. Its id names what it depends on
-(`<model>-<world>-s<seed>-<runs>x<steps>`), so evaluating the same model again with the same seed
-rewrites the same folder with the same numbers. The leaderboard and the Table I view read these
-folders; nothing else is needed to rebuild them.
+`results.json`, `trajectories.png` (its first world) and `trajectories-<world>.png` for any
+other world. Its id names what it depends on
+(`<model>-<world>[+<world>...]-s<seed>-<runs>x<steps>`, or `...-at<starts>-x<steps>` with chosen
+start poses), so evaluating the same model again with the same seed rewrites the same folder
+with the same numbers. The leaderboard and the Table I view read these folders; nothing else is
+needed to rebuild them.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +32,7 @@ __all__ = [
     "RESULTS",
     "EvalError",
     "evaluate",
+    "figure_file",
     "list_evaluations",
     "load_evaluation",
     "resolve_model",
@@ -34,7 +40,9 @@ __all__ = [
 
 RESULTS = "results.json"
 FIGURE = "trajectories.png"
-_ID = re.compile(r"^[A-Za-z0-9_.-]{1,200}$")
+_ID = re.compile(r"^[A-Za-z0-9_.+-]{1,200}$")
+MAX_WORLDS = 16  # worlds in one evaluation
+MAX_STARTS = 100  # start poses per world
 
 
 class EvalError(ValueError):
@@ -52,79 +60,151 @@ def resolve_model(ref: str, models_dir: Path) -> dict[str, str]:
     return {"id": record.id, "kind": record.kind, "path": str(Path(record.path).resolve())}
 
 
-def _specs(model: str, world: Path, cfg: EvalConfig) -> list[RunSpec]:
-    """Run i starts from start pose `seed + i` with controller seed `seed + i`."""
-    return [
-        RunSpec(
-            model=model,
-            world=str(world),
-            index=i,
-            start=cfg.seed + i,
-            seed=cfg.seed + i,
-            steps=cfg.steps,
-            mode=cfg.mode,
-        )
-        for i in range(cfg.runs)
-    ]
+def _starts(cfg: EvalConfig) -> list[int]:
+    """The start poses of each world's runs: the chosen ones, else seed, seed + 1, ..."""
+    if cfg.starts is not None:
+        return list(cfg.starts)
+    return list(range(cfg.seed, cfg.seed + cfg.runs))
+
+
+def _specs(model: str, worlds: Sequence[Path], cfg: EvalConfig) -> list[RunSpec]:
+    """World by world, one run from each start pose; run i (counted over all worlds) has
+    controller seed `seed + i`, so every run is a seed of its own."""
+    specs: list[RunSpec] = []
+    for world in worlds:
+        for start in _starts(cfg):
+            i = len(specs)
+            specs.append(
+                RunSpec(
+                    model=model,
+                    world=str(world),
+                    index=i,
+                    start=start,
+                    seed=cfg.seed + i,
+                    steps=cfg.steps,
+                    mode=cfg.mode,
+                )
+            )
+    return specs
+
+
+def _worlds(world: str | Sequence[str], worlds_dir: Path) -> list[tuple[Path, WorldSpec]]:
+    """Each world's file and layout; refuses none, too many, and the same world twice."""
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    refs = [world] if isinstance(world, str) else list(world)
+    if not 1 <= len(refs) <= MAX_WORLDS:
+        raise EvalError(f"give 1 to {MAX_WORLDS} worlds, got {len(refs)}")
+    out = []
+    for ref in refs:
+        path = resolve_world_path(ref, worlds_dir).resolve()
+        out.append((path, load_world_spec(path)))
+    names = [spec.name for _, spec in out]
+    if len(set(names)) < len(names):
+        raise EvalError(f"a world is named twice: {', '.join(names)}")
+    return out
+
+
+def _check(runs: int, steps: int, starts: Sequence[int] | None) -> None:
+    """Refuse counts below one and start poses that are not indices."""
+    if runs < 1 or steps < 1:
+        raise EvalError(f"runs and steps must be positive, got runs={runs} steps={steps}")
+    if starts is None:
+        return
+    if not 1 <= len(starts) <= MAX_STARTS:
+        raise EvalError(f"give 1 to {MAX_STARTS} start poses, got {len(starts)}")
+    if bad := [s for s in starts if s < 0]:
+        raise EvalError(f"start poses are indices from 0, got {bad}")
+
+
+def _eval_id(model_id: str, names: Sequence[str], cfg: EvalConfig) -> str:
+    """`<model>-<world>[+<world>...]-s<seed>-<runs>x<steps>`, or with chosen start poses
+    `...-at<start>_<start>...-x<steps>`; a long one ends in a digest of itself."""
+    runs = f"s{cfg.seed}-{cfg.runs}x{cfg.steps}"
+    if cfg.starts is not None:
+        runs = f"at{'_'.join(map(str, cfg.starts))}-x{cfg.steps}"
+    eval_id = f"{model_id}-{'+'.join(names)}-{runs}" + (f"-{cfg.mode}" if cfg.mode else "")
+    if len(eval_id) > 200:
+        eval_id = eval_id[:150] + "-" + hashlib.sha1(eval_id.encode()).hexdigest()[:12]
+    return eval_id
 
 
 def evaluate(
     model: str,
-    world: str,
+    world: str | Sequence[str],
     *,
     models_dir: Path,
     worlds_dir: Path,
     runs: int = 5,
     steps: int = 1800,
     seed: int = 0,
+    starts: Sequence[int] | None = None,
     mode: str | None = None,
     workers: int | None = None,
     out_dir: Path | None = None,
     group: str | None = None,
     on_run: OnDone | None = None,
 ) -> EvaluationRecord:
-    """Run the protocol and write results.json and trajectories.png; returns the record.
+    """Run the protocol on one world or several and write results.json and a trajectory
+    figure per world; returns the record.
 
-    Run i starts from start pose `seed + i` with controller seed `seed + i`: a different start
-    point per run, the same ones for every controller evaluated with the same seed.
+    Each world gets one run from each start pose: `starts`, else seed, seed + 1, ... (`runs`
+    of them), the same ones for every controller evaluated with the same seed.
     """
-    from rdlnav.world import load_world_spec, resolve_world_path
-
-    if runs < 1 or steps < 1:
-        raise EvalError(f"runs and steps must be positive, got runs={runs} steps={steps}")
-    world_path = resolve_world_path(world, worlds_dir).resolve()
-    spec = load_world_spec(world_path)
+    _check(runs, steps, starts)
+    worlds = _worlds(world, worlds_dir)
+    names = [spec.name for _, spec in worlds]
     m = resolve_model(model, models_dir)
-    cfg = EvalConfig(runs=runs, steps=steps, seed=seed, mode=mode)
-    eval_id = f"{m['id']}-{spec.name}-s{seed}-{runs}x{steps}" + (f"-{mode}" if mode else "")
+    chosen = list(starts) if starts is not None else None
+    cfg = EvalConfig(
+        runs=len(chosen) if chosen else runs, steps=steps, seed=seed, mode=mode, starts=chosen
+    )
+    eval_id = _eval_id(m["id"], names, cfg)
     out = out_dir or models_dir / "evaluations" / eval_id
     t0 = time.perf_counter()
-    results = run_many(_specs(m["path"], world_path, cfg), workers=workers, on_done=on_run)
+    specs = _specs(m["path"], [path for path, _ in worlds], cfg)
+    results = run_many(specs, workers=workers, on_done=on_run)
     record = evaluation_record(
         eval_id=eval_id,
         model=m["id"],
         controller=m["kind"],
-        world=spec.name,
+        world="+".join(names),
+        worlds=names if len(names) > 1 else None,
         group=group,
         config=cfg,
         runs=results,
         wall_s=round(time.perf_counter() - t0, 2),
         path=str(out),
     )
-    _write(record, spec, out)
+    _write(record, [spec for _, spec in worlds], out)
     return record
 
 
-def _write(record: EvaluationRecord, spec: WorldSpec, out: Path) -> None:
-    """The evaluation's folder: its figure and its results.json."""
+def figure_file(doc: Mapping[str, Any], world: str | None = None) -> str:
+    """The file name of an evaluation's trajectory figure on `world` (default: its first)."""
+    names = doc.get("worlds") or [doc["world"]]
+    if world is None or world == names[0]:
+        return FIGURE
+    if world not in names:
+        raise EvalError(f"evaluation {doc['id']!r} has no runs on world {world!r}")
+    return f"trajectories-{world}.png"
+
+
+def _write(record: EvaluationRecord, specs: Sequence[WorldSpec], out: Path) -> None:
+    """The evaluation's folder: a figure per world and its results.json."""
+    from rdlnav.evaluation.stats import summarize
+
     out.mkdir(parents=True, exist_ok=True)
-    cfg = record.config
-    title = (
-        f"{record.controller} {record.model} on {spec.name}: {cfg.runs} runs x {cfg.steps} "
-        f"steps, falls {record.mean['failures']['falling']:.1f}/run"
-    )
-    draw_trajectories(spec, record.runs, out / FIGURE, title=title)
-    (out / RESULTS).write_text(json.dumps(record.as_dict()))
+    cfg, doc = record.config, record.as_dict()
+    for spec in specs:
+        runs = [r for r in record.runs if r.get("world", spec.name) == spec.name]
+        falls = summarize(runs)["mean"]["failures"]["falling"]
+        title = (
+            f"{record.controller} {record.model} on {spec.name}: {len(runs)} runs x "
+            f"{cfg.steps} steps, falls {falls:.1f}/run"
+        )
+        draw_trajectories(spec, runs, out / figure_file(doc, spec.name), title=title)
+    (out / RESULTS).write_text(json.dumps(doc))
 
 
 def load_evaluation(eval_id: str, evals_dir: Path) -> dict[str, Any]:
@@ -143,13 +223,14 @@ def load_evaluation(eval_id: str, evals_dir: Path) -> dict[str, Any]:
 
 
 def list_evaluations(evals_dir: Path, *, world: str | None = None) -> list[dict[str, Any]]:
-    """Every stored evaluation (public form), newest first; unreadable folders are skipped."""
+    """Every stored evaluation (public form), newest first, with `world` those with runs on it;
+    unreadable folders are skipped."""
     out = []
     for p in evals_dir.glob(f"*/{RESULTS}"):
         try:
             doc = load_evaluation(p.parent.name, evals_dir)
         except EvalError:
             continue
-        if world is None or doc.get("world") == world:
+        if world is None or world in (doc.get("worlds") or [doc.get("world")]):
             out.append(public(doc))
     return sorted(out, key=lambda d: d.get("created_at", ""), reverse=True)

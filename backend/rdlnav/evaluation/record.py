@@ -18,28 +18,33 @@ __all__ = ["EvalConfig", "EvaluationRecord", "evaluation_record", "public"]
 
 @dataclass(frozen=True, kw_only=True)
 class EvalConfig:
-    """What the runs were: how many, how long, the first start pose and seed, the output mode."""
+    """What the runs were: how many per world, how long, the first seed, the output mode, and
+    the start poses when they were chosen (else start pose seed + i for run i)."""
 
     runs: int
     steps: int
     seed: int
     mode: str | None = None
+    starts: list[int] | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
 class EvaluationRecord:
-    """One controller's runs on one world, with their mean and spread."""
+    """One controller's runs on one world or several, with their mean, spread and interval."""
 
     id: str
     model: str  # a model id, "expert", or "<kind> xN seeds" for a reproduction's pooled models
     controller: str  # the model's kind, or "expert"
-    world: str  # the world's name
+    world: str  # the world's name; with several, their names joined by "+"
     group: str | None
     config: EvalConfig
     runs: list[dict[str, Any]]  # each run's result (run_one), paths and events included
     mean: dict[str, Any]
     std: dict[str, Any]
+    ci: dict[str, Any]  # 95% bootstrap intervals of the means, over seeds
+    seeds: int  # how many seeds the statistics are over
     created_at: str
+    worlds: list[str] | None = None  # with several worlds, their names (each run has its own)
     models: list[str] | None = None  # a reproduction's: the model of each run
     wall_s: float | None = None  # how long the runs took
     path: str | None = None  # the folder it is stored in (not part of the file)
@@ -49,14 +54,17 @@ class EvaluationRecord:
         doc: dict[str, Any] = {"id": self.id, "model": self.model}
         if self.models is not None:
             doc["models"] = self.models
+        doc |= {"controller": self.controller, "world": self.world}
+        if self.worlds is not None:
+            doc["worlds"] = self.worlds
         doc |= {
-            "controller": self.controller,
-            "world": self.world,
             "group": self.group,
             "config": asdict(self.config),
             "runs": self.runs,
             "mean": self.mean,
             "std": self.std,
+            "ci": self.ci,
+            "seeds": self.seeds,
             "created_at": self.created_at,
         }
         if self.wall_s is not None:
@@ -79,6 +87,7 @@ def evaluation_record(
     config: EvalConfig,
     runs: Sequence[dict[str, Any]],
     models: list[str] | None = None,
+    worlds: list[str] | None = None,
     wall_s: float | None = None,
     path: str | None = None,
 ) -> EvaluationRecord:
@@ -94,6 +103,7 @@ def evaluation_record(
         **summarize(runs),
         created_at=datetime.now(UTC).isoformat(timespec="seconds"),
         models=models,
+        worlds=worlds,
         wall_s=wall_s,
         path=path,
     )

@@ -70,7 +70,8 @@ class _Events:
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
-    """Drive one run; returns its failure counts, distance, pits met, path and events."""
+    """Drive one run; returns its world's name, failure counts, distance, pits met, path and
+    events."""
     import torch
 
     from rdlnav.control import rollout
@@ -92,6 +93,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     path = [[round(x, 3), round(y, 3)] for x, y in result.path[::PATH_EVERY]]
     return result.as_dict() | {
         "run": spec.index,
+        "world": world.spec.name,
         "start": spec.start,
         "seed": spec.seed,
         "pits_met": hook.pits.met,

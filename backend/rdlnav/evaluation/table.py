@@ -1,11 +1,12 @@
-"""The paper's Table I: controllers as columns, failures as rows, mean and spread over runs."""
+"""The paper's Table I: controllers as columns, failures as rows, mean, spread and interval
+over seeds; the check of the paper's claim with a permutation test beside each comparison."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from rdlnav.evaluation.stats import cell
+from rdlnav.evaluation.stats import cell, permutation_p
 from rdlnav.learning.kinds import ABLATIONS, END_TO_END, KINDS, LINEAR, METHOD, PAPER_KINDS
 
 __all__ = [
@@ -66,23 +67,31 @@ def row_label(key: str) -> str:
     return f"{ROWS[key]} ({UNITS[key]})"
 
 
-def pool_runs(evaluations: Iterable[Mapping[str, Any]]) -> dict[str, list[dict[str, Any]]]:
-    """Every run of the given evaluations, grouped by controller kind."""
+def pool_runs(
+    evaluations: Iterable[Mapping[str, Any]], *, world: str | None = None
+) -> dict[str, list[dict[str, Any]]]:
+    """Every run of the given evaluations (with `world`, only its runs on that world), grouped
+    by controller kind, each naming its world (a run stored without one ran on its
+    evaluation's world)."""
     out: dict[str, list[dict[str, Any]]] = {}
     for ev in evaluations:
-        out.setdefault(ev["controller"], []).extend(ev["runs"])
+        runs = [r if "world" in r else r | {"world": ev["world"]} for r in ev["runs"]]
+        runs = [r for r in runs if world is None or r["world"] == world]
+        if runs:
+            out.setdefault(ev["controller"], []).extend(runs)
     return out
 
 
 def table_one(runs_by_controller: Mapping[str, Sequence[Mapping[str, Any]]]) -> dict[str, Any]:
-    """Mean and sample standard deviation of each failure per run, with the paper's values."""
+    """Mean, sample standard deviation and 95% interval over seeds of each failure per run,
+    with the paper's values (see rdlnav.evaluation.stats for the method)."""
     order = [c for c in (*PAPER_KINDS, *ABLATIONS, EXPERT) if c in runs_by_controller]
     order += sorted(set(runs_by_controller) - set(order))
     rows = []
     for key in ROWS:  # the paper's two rows first, then ours
         cells = {}
         for c in order:
-            stats: dict[str, Any] = cell([r["failures"][key] for r in runs_by_controller[c]])
+            stats = cell(runs_by_controller[c], lambda r, k=key: r["failures"][k])
             stats["paper"] = PAPER.get(c, {}).get(key)
             cells[c] = stats
         rows.append({"key": key, "label": row_label(key), "unit": UNITS[key], "cells": cells})
@@ -90,6 +99,7 @@ def table_one(runs_by_controller: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
         "columns": [{"key": c, "label": label(c)} for c in order],
         "rows": rows,
         "runs": {c: len(runs_by_controller[c]) for c in order},
+        "seeds": {c: rows[0]["cells"][c]["seeds"] for c in order},
         "steps": {c: _lengths(runs_by_controller[c]) for c in order},
     }
     return table | {"paper_steps": PAPER_STEPS, "caveat": steps_caveat(table)}
@@ -122,24 +132,43 @@ def steps_caveat(table: Mapping[str, Any]) -> str | None:
     )
 
 
+def _p(o: Mapping[str, Any], rdl: Mapping[str, Any]) -> float | None:
+    """The permutation test's p of RDL against another controller, from the cells' seeds."""
+    if "seed_means" not in o or "seed_means" not in rdl:
+        return None  # a table stored before cells kept their seeds' values
+    p = permutation_p(o["seed_means"], rdl["seed_means"])
+    return None if p is None else round(p, 4)
+
+
+def _test(p: float | None, o: Mapping[str, Any], rdl: Mapping[str, Any]) -> str:
+    """The p-value as the claim's detail says it."""
+    if p is None:
+        return ""
+    return f"; permutation test p = {p:.3f} over {o['seeds']} and {rdl['seeds']} seeds"
+
+
 def _falls_check(other: str, o_f: Mapping[str, Any], rdl_f: Mapping[str, Any]) -> dict[str, Any]:
     margin = o_f["mean"] - rdl_f["mean"]
     spread = o_f["std"] + rdl_f["std"]
+    p = _p(o_f, rdl_f)
     return {
         "check": f"RDL falls less than {label(other)} beyond the spread",
         "holds": margin > spread,
         "detail": f"{label(other)} {o_f['mean']:.1f}+-{o_f['std']:.1f} vs RDL "
         f"{rdl_f['mean']:.1f}+-{rdl_f['std']:.1f}: margin {margin:.1f}, "
-        f"spread {spread:.1f}",
+        f"spread {spread:.1f}" + _test(p, o_f, rdl_f),
+        "p_value": p,
     }
 
 
 def _near_check(other: str, o_n: Mapping[str, Any], rdl_n: Mapping[str, Any]) -> dict[str, Any]:
+    p = _p(o_n, rdl_n)
     return {
         "check": f"RDL not worse than {label(other)} on too near to wall",
         "holds": rdl_n["mean"] - o_n["mean"] <= o_n["std"],
         "detail": f"{label(other)} {o_n['mean']:.1f}+-{o_n['std']:.1f} vs RDL "
-        f"{rdl_n['mean']:.1f}+-{rdl_n['std']:.1f}",
+        f"{rdl_n['mean']:.1f}+-{rdl_n['std']:.1f}" + _test(p, o_n, rdl_n),
+        "p_value": p,
     }
 
 
@@ -149,7 +178,9 @@ def check_claim(table: Mapping[str, Any]) -> dict[str, Any]:
     "Beyond the spread" means the mean +- one standard deviation intervals over runs do not
     overlap: mean(other) - mean(RDL) > std(other) + std(RDL). "Not worse near the wall" means
     RDL's mean too-near count is within the other controller's own run-to-run spread above its
-    mean: mean(RDL) <= mean(other) + std(other). RDL's own spread never excuses it.
+    mean: mean(RDL) <= mean(other) + std(other). RDL's own spread never excuses it. Beside each
+    check, `p_value`: the two-sided permutation test of the two means over the seeds (how often
+    splitting the seeds at random gives a difference as large); it does not decide `holds`.
     """
     cells = {r["key"]: r["cells"] for r in table["rows"]}
     if not all(c in cells["falling"] for c in PAPER_KINDS):
@@ -168,13 +199,17 @@ def _names(kinds: Sequence[str]) -> str:
 
 
 def _fmt(stats: Mapping[str, Any]) -> str:
-    return f"{stats['mean']:.1f} ± {stats['std']:.1f}"
+    """`mean ± std [lo, hi]`, the interval where the cell has one."""
+    text = f"{stats['mean']:.1f} ± {stats['std']:.1f}"
+    if "ci" in stats:
+        text += f" [{stats['ci'][0]:.1f}, {stats['ci'][1]:.1f}]"
+    return text
 
 
 def markdown_table(table: Mapping[str, Any]) -> str:
     """Our Table I beside the paper's, as Markdown."""
     cols = table["columns"]
-    head = "| failure (mean ± std per run) | " + " | ".join(
+    head = "| failure (mean ± std [95% CI] per run) | " + " | ".join(
         f"{c['label']} (ours) | {c['label']} (paper)"
         if c["key"] in PAPER
         else f"{c['label']} (ours)"
@@ -191,12 +226,27 @@ def markdown_table(table: Mapping[str, Any]) -> str:
                 cells.append("—" if stats["paper"] is None else f"{stats['paper']:g}")
         name = row_label(row["key"]) if row["key"] in ROWS else row["label"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    runs = ", ".join(f"{c['label']} {table['runs'][c['key']]}" for c in cols)
-    lines.append("")
-    lines.append(f"Runs per controller: {runs}.")
+    lines += ["", _counts(table)]
     caveat = steps_caveat(table)
     if caveat:
         lines += ["", f"**Caveat.** {caveat}"]
     elif any((table.get("steps") or {}).values()):
         lines += ["", f"Steps per run: {PAPER_STEPS}, as in the paper."]
     return "\n".join(lines)
+
+
+def _counts(table: Mapping[str, Any]) -> str:
+    """How many runs (and, where fewer, seeds) each column rests on, and what [lo, hi] is."""
+    cols, seeds = table["columns"], table.get("seeds") or {}
+    runs = ", ".join(f"{c['label']} {table['runs'][c['key']]}" for c in cols)
+    text = f"Runs per controller: {runs}."
+    n = table["runs"]
+    pooled = [c for c in cols if seeds.get(c["key"], n[c["key"]]) < n[c["key"]]]
+    if pooled:
+        text += " Seeds: " + ", ".join(f"{c['label']} {seeds[c['key']]}" for c in pooled) + "."
+    if seeds:
+        text += (
+            " Mean and std are over seeds (each seed's runs averaged first); [lo, hi] is the "
+            "95% bootstrap interval of the mean over seeds."
+        )
+    return text

@@ -18,7 +18,9 @@ from rdlnav.evaluation import (
     public,
     table_one,
 )
-from rdlnav.evaluation.evaluate import FIGURE
+from rdlnav.evaluation.evaluate import figure_file
+from rdlnav.evaluation.stats import summarize
+from rdlnav.evaluation.worlds import tables_by_world
 
 __all__ = ["router"]
 
@@ -44,8 +46,17 @@ def _columns(evs: list[dict[str, Any]], group: str | None) -> list[dict[str, Any
     return list(latest.values())
 
 
-def _leaderboard(evs: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Every evaluation ranked by falls, lost trajectories, nearness to the wall, distance."""
+def _on_world(ev: dict[str, Any], world: str) -> dict[str, Any]:
+    """An evaluation's summary on one world: its own, or its runs on that world's."""
+    if not ev.get("worlds"):
+        return ev
+    return ev | summarize([r for r in ev["runs"] if r.get("world") == world])
+
+
+def _leaderboard(evs: list[dict[str, Any]], world: str) -> list[dict[str, Any]]:
+    """Every evaluation ranked by falls, lost trajectories, nearness to the wall, distance,
+    on the world."""
+    here = [_on_world(e, world) for e in evs]
     return [
         {
             "rank": i + 1,
@@ -59,7 +70,7 @@ def _leaderboard(evs: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "std": e["std"],
             "created_at": e.get("created_at"),
         }
-        for i, e in enumerate(sorted(evs, key=_rank))
+        for i, e in enumerate(sorted(here, key=_rank))
     ]
 
 
@@ -73,24 +84,35 @@ def evaluations(models_dir: ModelsDirDep, world: str | None = None) -> list[dict
 def table(
     models_dir: ModelsDirDep, world: str = "test", group: str | None = None
 ) -> dict[str, Any]:
-    """Table I for a world, the claim check, and the leaderboard of every evaluated model.
+    """Table I for a world, the claim check, the same evaluations on every world they cover
+    and pooled, the figures, and the leaderboard of every evaluated model.
 
     With `group`, the columns pool the runs of that group's evaluations (a `rdlnav reproduce`
     run, or any label given at evaluation time); without it, each controller's column is its
-    latest evaluation on the world.
+    latest evaluation with runs on the world.
     """
     evs = list_evaluations(_dir(models_dir), world=world)
     chosen = _columns(evs, group)
-    t = table_one(pool_runs(chosen))
+    t = table_one(pool_runs(chosen, world=world))
     return {
         "world": world,
         "group": group,
         "groups": sorted({e["group"] for e in evs if e.get("group")}),
         "evaluations": [e["id"] for e in chosen],
+        "figures": [_figure(e, world) for e in chosen],
         "table": t,
         "claim": check_claim(t),
-        "leaderboard": _leaderboard(evs),
+        "per_world": tables_by_world(pool_runs(chosen), default_world=world),
+        "leaderboard": _leaderboard(evs, world),
     }
+
+
+def _figure(ev: dict[str, Any], world: str) -> dict[str, str]:
+    """Where the page finds an evaluation's figure on `world`."""
+    url = f"/api/evaluations/{ev['id']}/figure.png"
+    if ev.get("worlds"):
+        url += f"?world={world}"
+    return {"id": ev["id"], "world": world, "url": url}
 
 
 @router.get("/{eval_id}")
@@ -106,13 +128,13 @@ def evaluation(eval_id: str, models_dir: ModelsDirDep) -> dict[str, Any]:
 
 
 @router.get("/{eval_id}/figure.png")
-def figure(eval_id: str, models_dir: ModelsDirDep) -> FileResponse:
-    """The evaluation's trajectory figure."""
+def figure(eval_id: str, models_dir: ModelsDirDep, world: str | None = None) -> FileResponse:
+    """The evaluation's trajectory figure on `world` (default: its first world)."""
     try:
         doc = load_evaluation(eval_id, _dir(models_dir))
+        path = Path(doc["path"]) / figure_file(doc, world)
     except EvalError as e:
         raise HTTPException(404, str(e)) from None
-    path = Path(doc["path"]) / FIGURE
     if not path.is_file():
         raise HTTPException(404, f"evaluation {eval_id} has no figure")
     return FileResponse(path, media_type="image/png")
