@@ -240,7 +240,7 @@ async function loadShowcase() {
   b.dataset.driver = show.model === null ? "" : `model:${show.model.id}`;
   b.dataset.world = show.world;
   $("watch-note").textContent = show.model === null ? show.missing
-    : `${show.label} drives on the ${world} world, a world it never trained on (the world changes to ${show.world}).`;
+    : `Watch ${show.label}: the shipped ${show.label} drives on the ${world} world, a world it never trained on.`;
   if (show.model !== null) $("model-select").value = show.model.id;
   $("model-card-open").disabled = !$("model-select").value;
 }

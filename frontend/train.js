@@ -152,12 +152,12 @@ function modelRow(m) {
   const mse = mm.val_mse !== undefined && mm.val_mse !== null ? mm.val_mse.toFixed(1) : (mm.val_reconstruction_mse?.toFixed?.(3) ?? "–");
   const tr = row([m.id, m.kind, mse, pct(mm.val_command_accuracy), mm.train_frames ?? mm.frames ?? "–"]);
   if (m.shipped) tr.children[0].append(" ", shippedBadge());
-  const td = el("td");
+  const td = el("td", undefined, "actions");
   const card = el("button", "Card"); card.title = "the model card: data, seed, how it was made, its evaluation";
   card.onclick = () => openCard(m.id); td.appendChild(card);
   if (m.kind !== "autoencoder") {
     const b = el("button", "Drive"); b.onclick = () => drive(m.id); td.appendChild(b);
-    const e = el("a", " Evaluate"); e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);
+    const e = el("a", "Evaluate"); e.href = `/eval?model=${encodeURIComponent(m.id)}`; td.appendChild(e);
   }
   tr.appendChild(td);
   return tr;
