@@ -46,6 +46,9 @@ class ViewerStreamer:
         self._world_version = -1
         self.updates = 0
         self.updates_per_s = 0.0
+        # The panel holds only the camera choice: minimized, it leaves the small 3D view clear
+        # (a click on its bar opens it).
+        server.gui.main_panel.minimize()
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(lambda client: self._follow.pop(client.client_id, None))
 
