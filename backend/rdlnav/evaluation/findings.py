@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from rdlnav.evaluation.pits import falls_by_pit, pits_met
-from rdlnav.evaluation.stats import percent
+from rdlnav.evaluation.stats import percent, permutation_p
 from rdlnav.evaluation.table import PAPER, label
 from rdlnav.learning.kinds import (
     ENCODERLESS,
@@ -38,16 +38,34 @@ class _Numbers:
     outer: dict[str, int]  # falls at outer pits, over all runs
     met: dict[str, dict[str, Any]]  # pits met per run and the share fallen into
     demo_frames: int
+    p_falls: dict[str, float | None]  # permutation test of each kind's falls against RDL's
+    p_near: dict[str, float | None]  # and of its too-near steps
+
+    def p(self, kind: str, *, near: bool = False, before: str = "; ", after: str = "") -> str:
+        """The permutation test's p of `kind` against RDL as the findings say it, between
+        `before` and `after`; "" without one."""
+        p = (self.p_near if near else self.p_falls).get(kind)
+        return "" if p is None else f"{before}permutation test over the seeds p = {p:.3f}{after}"
 
     def has(self, *kinds: str) -> bool:
         """Every one of `kinds` was evaluated."""
         return all(k in self.falls for k in kinds)
 
 
+def _against_rdl(cells: Mapping[str, Any]) -> dict[str, float | None]:
+    """Each kind's permutation p against RDL in one row of Table I (None without RDL)."""
+    rdl = cells.get(METHOD, {}).get("seed_means")
+    if rdl is None:
+        return {}
+    return {k: permutation_p(c["seed_means"], rdl) for k, c in cells.items() if "seed_means" in c}
+
+
 def _numbers(doc: Mapping[str, Any], spec: WorldSpec) -> _Numbers:
     cells = {r["key"]: r["cells"] for r in doc["table"]["rows"]}
     runs = {k: v["runs"] for k, v in doc["controllers"].items()}
     return _Numbers(
+        p_falls=_against_rdl(cells["falling"]),
+        p_near=_against_rdl(cells["too_near_wall"]),
         falls={k: v["mean"] for k, v in cells["falling"].items()},
         std={k: v["std"] for k, v in cells["falling"].items()},
         near={k: v["mean"] for k, v in cells["too_near_wall"].items()},
@@ -105,12 +123,13 @@ def _rdl_against_mlp_lstm(n: _Numbers) -> str | None:
     return (
         f"- **RDL falls {how} often than the MLP-LSTM here, within the run-to-run "
         f"spread** ({f[METHOD]:.1f} +- {s[METHOD]:.1f} and {f[END_TO_END]:.1f} "
-        f"+- {s[END_TO_END]:.1f}), unlike the paper's {PAPER[METHOD]['falling']:g} and "
-        f"{PAPER[END_TO_END]['falling']:g}: an MLP-LSTM "
+        f"+- {s[END_TO_END]:.1f}{n.p(END_TO_END)}), unlike the paper's "
+        f"{PAPER[METHOD]['falling']:g} and {PAPER[END_TO_END]['falling']:g}: an MLP-LSTM "
         "trained end to end on the 96-value depth grid avoids the pits from these "
         f"{n.demo_frames} frames. What it lacks is the guideline "
         f"features: it is too near the wall {n.near[END_TO_END]:.1f} steps a run against "
-        f"RDL's {n.near[METHOD]:.1f}, the paper's ordering."
+        f"RDL's {n.near[METHOD]:.1f}{n.p(END_TO_END, near=True, before=' (', after=')')}, "
+        "the paper's ordering."
     )
 
 
@@ -131,12 +150,13 @@ def _encoder(n: _Numbers) -> str | None:
     if near_g > near_r + n.near_std[METHOD] + n.near_std[ENCODERLESS]:
         wall = (
             f" But it was too near the wall {near_g:.1f} steps a run against RDL's "
-            f"{near_r:.1f}: the encoder's features keep the wall better than the raw grid."
+            f"{near_r:.1f}{n.p(ENCODERLESS, near=True, before=' (', after=')')}: the encoder's "
+            "features keep the wall better than the raw grid."
         )
     return (
         "- **What the autoencoder does.** RDL without it (the same Elman layer fed the 96 "
         f"standardised grid values and the 4 expert features) fell {g:.1f} +- "
-        f"{n.std[ENCODERLESS]:.1f} times a run, {verdict}.{wall}"
+        f"{n.std[ENCODERLESS]:.1f} times a run, {verdict}{n.p(ENCODERLESS)}.{wall}"
     )
 
 
