@@ -29,7 +29,6 @@ __all__ = [
     "WorldFileError",
     "WorldSpec",
     "load_world_spec",
-    "resolve_world_path",
 ]
 
 # Sizes a sane world never exceeds; they keep a typo from asking for gigabytes of heightfield.
@@ -227,20 +226,6 @@ def _explain(path: Path, err: ValidationError) -> WorldFileError:
         msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
         lines.append(f"{path}: {key}: {msg}")
     return WorldFileError("\n".join(lines))
-
-
-def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
-    """Resolve a world name (`train`, `test`) in worlds_dir, or any path to a world file."""
-    candidate = Path(world)
-    if candidate.suffix == ".toml" or candidate.parent != Path("."):
-        if not candidate.is_file():
-            raise WorldFileError(f"{candidate}: no such world file")
-        return candidate
-    named = worlds_dir / f"{world}.toml"
-    if named.is_file():
-        return named
-    known = sorted(p.stem for p in worlds_dir.glob("*.toml"))
-    raise WorldFileError(f"unknown world {str(world)!r}: known worlds in {worlds_dir} are {known}")
 
 
 MAX_WORLD_FILE_BYTES = 1 << 20  # the shipped worlds are ~5 KB; anything near this is hostile
