@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from rdlnav.cli import bench, drive, evaluate, export, serve, train, world
+from rdlnav.cli import bench, dagger, drive, evaluate, export, serve, train, world
 from rdlnav.cli.args import fail
 
 __all__ = ["main"]
@@ -19,7 +19,7 @@ def _build_parser() -> argparse.ArgumentParser:
     """The parser of every command; each sets `func`, the function that runs it."""
     p = argparse.ArgumentParser(prog="rdlnav", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
-    for command in (drive, serve, train, export, evaluate, bench, world):
+    for command in (drive, serve, train, dagger, export, evaluate, bench, world):
         command.register(sub)
     return p
 

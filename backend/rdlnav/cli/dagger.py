@@ -1,0 +1,101 @@
+"""`rdlnav dagger`: learning from the expert's takeovers, round by round, on the Train world."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from rdlnav.cli.args import add_db, add_json, database, positive_int
+from rdlnav.cli.progress import Progress
+from rdlnav.learning.kinds import CONTROLLER_KINDS, METHOD
+
+__all__ = ["register"]
+
+_CFG_ARGS = (
+    "rounds",
+    "frames_per_round",
+    "mode",
+    "seed",
+    "world",
+    "episode_steps",
+    "epochs",
+    "val_steps",
+    "run",
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the `dagger` command."""
+    p = sub.add_parser(
+        "dagger",
+        help="retrain a model on the expert's takeovers while it drives (DAgger)",
+        description="Round r: the model drives the Train world watched by the expert, the "
+        "takeovers (gated) or every frame (all) are recorded with the expert's labels, the "
+        "model is retrained on the demonstrations plus them and evaluated alone on the Train "
+        "world's validation start poses.",
+    )
+    p.add_argument("--controller", choices=CONTROLLER_KINDS, default=METHOD)
+    # Unset values take DaggerCfg's defaults (3 rounds of 940 steps, gated, seed 0, train).
+    p.add_argument("--rounds", type=positive_int, default=None)
+    p.add_argument(
+        "--frames-per-round", type=positive_int, default=None, help="steps driven each round"
+    )
+    p.add_argument(
+        "--mode",
+        choices=("gated", "all"),
+        default=None,
+        help="gated: the expert takes over where the model is about to fail; "
+        "all: plain DAgger, the expert labels every frame the model visits",
+    )
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--world", default=None)
+    p.add_argument("--episode-steps", type=positive_int, default=None)
+    p.add_argument("--epochs", type=positive_int, default=None, help="the controller's epochs")
+    p.add_argument("--val-steps", type=positive_int, default=None, help="each validation run's")
+    p.add_argument(
+        "--base-model", default=None, help="the model round 1 drives (default: trained now)"
+    )
+    p.add_argument("--demos", default="tag=demo", help="selector of the demonstrations")
+    p.add_argument("--run", default=None, help="the loop's name: its episodes get dagger:RUN")
+    add_db(p)
+    add_json(p)
+    p.set_defaults(func=_dagger)
+
+
+def _dagger(args: argparse.Namespace) -> int:
+    from rdlnav.learning.dagger import DaggerCfg, run_dagger, summary_line
+    from rdlnav.settings import get_settings
+
+    given = {k: getattr(args, k) for k in _CFG_ARGS if getattr(args, k) is not None}
+    cfg = DaggerCfg(controller=args.controller, **given)
+    settings = get_settings()
+    bar = Progress("dagger", cfg.rounds + 1, unit="rounds")
+
+    def on_round(row: dict[str, Any]) -> None:
+        bar.update(row["round"] + 1)
+
+    try:
+        rounds = run_dagger(
+            cfg,
+            db=database(args),
+            models_dir=settings.models_dir,
+            worlds_dir=settings.worlds_dir,
+            base_model=args.base_model,
+            demos=args.demos,
+            log=lambda line: bar.write(f"dagger: {line}") if bar.bar else _line(line),
+            on_round=on_round,
+        )
+    finally:
+        bar.close()
+    if args.json:
+        print(json.dumps({"config": cfg.as_dict(), "rounds": rounds}))
+    else:
+        for row in rounds:
+            print(summary_line(row))
+    return 0
+
+
+def _line(text: str) -> None:
+    print(f"dagger: {text}", file=sys.stderr, flush=True)

@@ -1,0 +1,103 @@
+"""The DAgger loop: takeovers recorded as the drive page records them, and a loop that gives the
+same numbers for the same seed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from sqlmodel import Session, select
+
+from rdlnav.control import TakeoverCfg
+from rdlnav.data import Episode, Recorder, make_engine
+from rdlnav.learning.dagger import DaggerCfg, run_dagger
+from rdlnav.learning.dagger_drive import drive_watched
+from rdlnav.learning.dataset import effective_labels
+from tests.conftest import record_demos, write_world
+
+
+class _WallHugger:
+    """A model that keeps turning into the wall."""
+
+    name = "hugger"
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: object) -> float:
+        return -20.0
+
+
+def test_each_takeover_is_an_episode_of_the_experts_commands(tiny_world, tmp_path: Path) -> None:  # noqa: ANN001
+    engine = make_engine(tmp_path / "d.db")
+    out = drive_watched(
+        tiny_world,
+        _WallHugger,
+        recorder=Recorder(engine),
+        steps=80,
+        episode_steps=40,
+        starts=[0, 1],
+        mode="gated",
+        model_name="model:hugger",
+        run_tag="dagger:t",
+        takeover=TakeoverCfg(),
+    )
+    assert out.takeovers >= 2 and out.steps == 80 and 0 < out.expert_steps < 80
+    with Session(engine) as s:
+        eps = s.exec(select(Episode).order_by(Episode.id)).all()
+        assert [e.id for e in eps] == out.episode_ids and len(eps) == out.takeovers
+        assert {e.driver for e in eps} == {"expert"}
+        assert all(e.tags == ["intervention", "model:hugger", "dagger:t"] for e in eps)
+        assert sum(e.frames for e in eps) == out.frames == out.expert_steps
+        _, commands, _ = effective_labels(s, eps[0].id)
+    assert set(commands.tolist()) <= {-20.0, 0.0, 30.0} and 30.0 in commands
+
+
+@pytest.fixture(scope="module")
+def demos(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    folder = tmp_path_factory.mktemp("dagger")
+    world = write_world(folder)
+    record_demos(folder / "d.db", world)
+    return folder, world
+
+
+def test_plain_dagger_adds_every_frame_and_the_same_seed_gives_the_same_numbers(demos) -> None:  # noqa: ANN001
+    folder, _ = demos
+    cfg = DaggerCfg(
+        controller="mlp", rounds=1, frames_per_round=30, episode_steps=15, mode="all",
+        world="tiny", epochs=2, val_starts=(1,), val_steps=20, run="t",
+    )
+    runs = [
+        run_dagger(cfg, db=folder / "d.db", models_dir=folder / "m", worlds_dir=folder)
+        for _ in range(2)
+    ]
+    for rows in runs:
+        assert [r["round"] for r in rows] == [0, 1]
+        assert rows[1]["frames_added"] == rows[1]["driven_steps"] == 30
+        assert rows[1]["model_id"] != rows[0]["model_id"]
+    drop = ("model_id", "wall_s")
+    a, b = ([{k: v for k, v in r.items() if k not in drop} for r in rows] for rows in runs)
+    assert a == b
+    with Session(make_engine(folder / "d.db")) as s:
+        tagged = [e for e in s.exec(select(Episode)).all() if "dagger:t" in (e.tags or [])]
+    assert len(tagged) == 4 and all(e.tags[0] == "relabelled" for e in tagged)
+
+
+def test_a_base_model_of_another_kind_is_refused(demos) -> None:  # noqa: ANN001
+    from rdlnav.learning import ModelError, TrainCfg, train
+
+    folder, _ = demos
+    engine = make_engine(folder / "d.db")
+    other = train(
+        TrainCfg.from_params({"controller": "mlp", "episodes": "tag=demo", "epochs": 1}),
+        engine=engine,
+        models_dir=folder / "m",
+    )
+    with pytest.raises(ModelError, match="not rdl"):
+        run_dagger(
+            DaggerCfg(controller="rdl", world="tiny"),
+            db=folder / "d.db",
+            models_dir=folder / "m",
+            worlds_dir=folder,
+            base_model=other.id,
+        )
