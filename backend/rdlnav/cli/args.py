@@ -26,7 +26,7 @@ __all__ = [
 
 EXIT_BAD_INPUT = 2
 DB_HELP = "SQLite file or database URL (default RDLNAV_DATABASE_URL, else datasets/rdlnav.db)"
-WORLD_HELP = "a world name in worlds/ (train, test) or a path to a world file"
+WORLD_HELP = "a world name in worlds/ (train, test), gen:N (generated world N) or a world file"
 
 
 def positive_int(text: str) -> int:
