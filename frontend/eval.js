@@ -51,8 +51,8 @@ function renderTable(data) {
   if (data.claim.holds === null) $("claim").appendChild(el("li", `The paper's claim: ${data.claim.why}.`));
   for (const c of data.claim.checks) $("claim").appendChild(el("li", `${c.holds ? "✔" : "✘"} ${c.check}: ${c.detail}`, c.holds ? "ok" : "bad"));
   $("figures").innerHTML = "";
-  for (const f of data.figures) showFigure(f.id, false, f.url);
-  renderWorlds(data.per_world, data.world);
+  for (const f of data.figures || []) showFigure(f.id, false, f.url);
+  renderWorlds(data.per_world || {}, data.world);
 }
 
 /** The chosen evaluations on every world they cover and pooled: the paper's counters per
@@ -70,10 +70,11 @@ function renderWorlds(perWorld, current) {
   for (const w of worlds) for (const c of perWorld[w].table.columns) if (!kinds.some((k) => k.key === c.key)) kinds.push(c);
   for (const kind of kinds) {
     for (const key of PAPER_ROWS) {
-      const tr = el("tr"); tr.appendChild(el("td", kind.label));
       const rowOf = (w) => perWorld[w].table.rows.find((r) => r.key === key);
-      tr.appendChild(el("td", rowOf(worlds[0]).label));
-      for (const w of worlds) { const c = rowOf(w).cells[kind.key]; tr.appendChild(el("td", c ? pmci(c) : "–")); }
+      const named = worlds.map(rowOf).find(Boolean);
+      if (!named) continue;
+      const tr = el("tr"); tr.appendChild(el("td", kind.label)); tr.appendChild(el("td", named.label));
+      for (const w of worlds) { const c = rowOf(w)?.cells[kind.key]; tr.appendChild(el("td", c ? pmci(c) : "–")); }
       body.appendChild(tr);
     }
   }

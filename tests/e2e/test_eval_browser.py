@@ -64,6 +64,7 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
 def _table(columns: list[tuple[str, str]]) -> dict:
     """A Table I document with one row, in the shape GET /api/evaluations/table returns."""
     cells = {key: {"mean": 1.0, "std": 0.5, "paper": 3} for key, _ in columns}
+    cells[columns[0][0]] |= {"ci": [0.4, 1.6]}
     return {
         "table": {
             "columns": [{"key": key, "label": label} for key, label in columns],
@@ -75,6 +76,12 @@ def _table(columns: list[tuple[str, str]]) -> dict:
         "groups": [],
         "leaderboard": [],
     }
+
+
+def _world(table: dict) -> dict:
+    """One world's entry of the table document's per_world: the table and a failed claim."""
+    check = {"check": "RDL falls less than Basic SDL beyond the spread", "holds": False}
+    return {"table": table, "claim": {"holds": False, "checks": [check | {"p_value": 0.484}]}}
 
 
 def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url: str) -> None:
@@ -96,18 +103,20 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
             heads = page.eval_on_selector_all("#table-one th", "ths => ths.map(t => t.textContent)")
             cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
             caveat_shown = page.is_visible("#caveat")
+            worlds_shown = page.is_visible("#worlds-card")
             browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
     assert not caveat_shown, "no caveat where the table says none"
+    assert not worlds_shown, "no per-world table without evaluations on several worlds"
     assert heads == [
-        "failure (mean ± std per run)",
+        "failure (mean ± std [95% CI] per run)",
         f"{paper['label']} (2 runs)",
         f"{paper['label']} paper",
         f"{ours['label']} (2 runs)",
     ]
-    assert cells == ["Falling", "1.0 ± 0.5", "3", "1.0 ± 0.5"]
+    assert cells == ["Falling", "1.0 ± 0.5 [0.4, 1.6]", "3", "1.0 ± 0.5"]
 
 
 def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
@@ -119,6 +128,8 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
         doc = _table([(k["kind"], k["label"]) for k in kinds] + [("expert", "Expert")])
         doc["table"]["steps"] = {c["key"]: [200] for c in doc["table"]["columns"]}
         doc["table"]["caveat"] = "Steps per run: every column 200; the paper's runs are 1,800."
+        doc["world"] = "test"
+        doc["per_world"] = {w: _world(doc["table"]) for w in ("test", "gen-101", "pooled")}
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
             page = browser.new_page(viewport={"width": 1024, "height": 700})
@@ -131,6 +142,12 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
             page.wait_for_selector("#caveat", state="visible")
             caveat = page.inner_text("#caveat")
             first_head = page.inner_text("#table-one th:nth-child(2)")
+            page.wait_for_selector("#worlds-card", state="visible")
+            world_heads = page.eval_on_selector_all(
+                "#per-world th", "ths => ths.map(t => t.textContent)"
+            )
+            world_row = page.inner_text("#per-world tbody tr")
+            world_claims = page.inner_text("#world-claims")
             sideways = page.evaluate(
                 "document.documentElement.scrollWidth > document.documentElement.clientWidth"
             )
@@ -140,4 +157,7 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
         proc.wait(timeout=20)
     assert caveat == "Caveat: Steps per run: every column 200; the paper's runs are 1,800."
     assert first_head == f"{kinds[0]['label']} (2 runs × 200 steps)"
+    assert world_heads[2:] == ["test (shown above)", "gen-101", "all worlds pooled"]
+    assert world_row.split("\t") == [kinds[0]["label"], "Falling", *["1.0 ± 0.5 [0.4, 1.6]"] * 3]
+    assert "gen-101: ✘ RDL falls less than Basic SDL beyond the spread (p = 0.484)" in world_claims
     assert not sideways, "the evaluation page scrolls sideways at 1024 px"
