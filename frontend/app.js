@@ -273,6 +273,11 @@ async function loadEpisodes() {
     tr.appendChild(replayCell(e));
     $("episodes").appendChild(tr);
   }
+  if (!rows.length) {
+    const td = el("td", "no episodes yet: press Enter to record one while you drive", "empty-row");
+    td.colSpan = document.querySelectorAll(".drive-page .episodes thead th").length;
+    const tr = el("tr"); tr.appendChild(td); $("episodes").appendChild(tr);
+  }
 }
 
 async function loadModels() {

@@ -26,6 +26,10 @@ def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -
             page = browser.new_page(viewport={"width": 1400, "height": 850})
             page.goto(base + "/", wait_until="load")
             page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
+            page.wait_for_selector("#episodes td.empty-row")
+            empty = page.eval_on_selector(
+                "#episodes td.empty-row", "td => [td.colSpan, td.textContent]"
+            )
             page.click("#drivers button[data-driver=expert]")  # drives on its own: no dead-man
             page.click("#rec-button")
             page.wait_for_function("document.querySelector('#hud-recording').textContent !== 'off'")
@@ -54,3 +58,4 @@ def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -
         proc.wait(timeout=20)
     [(stored,)] = db_rows(db_url, "select frames from episode where id = :e", e=episode)
     assert shown == stored >= 12, "after the stop the row shows the frames stored"
+    assert empty == [8, "no episodes yet: press Enter to record one while you drive"], empty
