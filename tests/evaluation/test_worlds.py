@@ -140,3 +140,18 @@ def test_the_page_api_shows_a_world_of_a_two_world_evaluation(
     assert png.status_code == 200 and png.content[:4] == b"\x89PNG"
     assert app_client.get(url.replace("tiny2", "nowhere")).status_code == 404
     assert t["leaderboard"][0]["runs"] == 1
+
+
+def test_the_cli_refuses_bad_worlds_and_start_poses(capsys: pytest.CaptureFixture[str]) -> None:
+    from rdlnav.cli import main
+
+    for argv, message in (
+        (["--starts", "0,-1"], "start poses are indices from 0: '0,-1'"),
+        (["--starts", "0,a"], "start poses are integers: '0,a'"),
+        (["--worlds", "test,,train"], "an empty world name in 'test,,train'"),
+    ):
+        with pytest.raises(SystemExit) as stop:
+            main(["eval", "--model", "expert", *argv])
+        assert stop.value.code == 2 and message in capsys.readouterr().err
+    assert main(["eval", "--model", "expert", "--worlds", "test,test"]) == 2
+    assert "a world is named twice: test, test" in capsys.readouterr().err

@@ -100,30 +100,27 @@ def _run_printer(runs: int) -> Callable[[dict[str, Any]], None]:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from rdlnav.evaluation import EvalError, evaluate
+    from rdlnav.evaluation import evaluate
     from rdlnav.settings import get_settings
 
     settings = get_settings()
     worlds = args.worlds or [args.world]
     runs = len(args.starts) if args.starts else args.runs
-    try:
-        record = evaluate(
-            args.model,
-            worlds,
-            models_dir=settings.models_dir,
-            worlds_dir=settings.worlds_dir,
-            runs=runs,
-            steps=args.steps,
-            seed=args.seed,
-            starts=args.starts,
-            mode=args.mode,
-            workers=args.workers,
-            out_dir=Path(args.out) if args.out else None,
-            group=args.group,
-            on_run=_run_printer(runs * len(worlds)),
-        )
-    except EvalError as e:
-        return fail(e)
+    record = evaluate(
+        args.model,
+        worlds,
+        models_dir=settings.models_dir,
+        worlds_dir=settings.worlds_dir,
+        runs=runs,
+        steps=args.steps,
+        seed=args.seed,
+        starts=args.starts,
+        mode=args.mode,
+        workers=args.workers,
+        out_dir=Path(args.out) if args.out else None,
+        group=args.group,
+        on_run=_run_printer(runs * len(worlds)),
+    )
     _print_tables(record)
     print(f"results: {record.path}/results.json, figures: {record.path}/trajectories*.png")
     if args.json:
