@@ -19,6 +19,7 @@ own; in a one-model evaluation every run has its own seed, so there the unit is 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Hashable, Mapping, Sequence
@@ -76,6 +77,7 @@ def _quantile(means: np.ndarray, weights: np.ndarray, q: float) -> float:
     return float(means[order][np.searchsorted(cum, q - _TIE)])
 
 
+@functools.cache
 def _resamples(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Every distinct bootstrap resample of n values (as index multisets) and its probability."""
     combos = np.array(list(itertools.combinations_with_replacement(range(n), n)))
@@ -106,7 +108,7 @@ def _splits(n: int, k: int) -> np.ndarray:
         rows = itertools.combinations(range(n), k)
         return np.array([np.isin(np.arange(n), r) for r in rows])
     rng = np.random.default_rng(RNG_SEED)
-    return np.array([rng.permutation(n) < k for _ in range(SPLITS)])
+    return rng.permuted(np.tile(np.arange(n), (SPLITS, 1)), axis=1) < k
 
 
 def permutation_p(a: Sequence[float], b: Sequence[float]) -> float | None:
