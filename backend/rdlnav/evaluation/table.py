@@ -175,9 +175,9 @@ def _near_check(other: str, o_n: Mapping[str, Any], rdl_n: Mapping[str, Any]) ->
 def check_claim(table: Mapping[str, Any]) -> dict[str, Any]:
     """Does RDL fall less than SDL and MLP-LSTM beyond the spread, and not near the wall more?
 
-    "Beyond the spread" means the mean +- one standard deviation intervals over runs do not
+    "Beyond the spread" means the mean +- one standard deviation intervals over seeds do not
     overlap: mean(other) - mean(RDL) > std(other) + std(RDL). "Not worse near the wall" means
-    RDL's mean too-near count is within the other controller's own run-to-run spread above its
+    RDL's mean too-near count is within the other controller's own seed-to-seed spread above its
     mean: mean(RDL) <= mean(other) + std(other). RDL's own spread never excuses it. Beside each
     check, `p_value`: the two-sided permutation test of the two means over the seeds (how often
     splitting the seeds at random gives a difference as large); it does not decide `holds`.
