@@ -59,3 +59,35 @@ def test_a_pipe_keeps_plain_lines_with_the_unit() -> None:
     Progress("train", 4, unit="epochs", every_s=0, stream=out).update(2, note="loss 1")
     assert out.getvalue().startswith("train: 2/4 epochs (50%), ")
     assert out.getvalue().rstrip().endswith("s left, loss 1")
+
+
+def test_stage_bars_draw_a_bar_per_stage_on_a_terminal() -> None:
+    from rdlnav.cli.progress import StageBars
+
+    term = _Terminal()
+    bars = StageBars("reproduce", stream=term)
+    bars.log("eval: 4 runs of 10 steps on test")
+    for done in range(1, 5):
+        bars.count("eval", done, 4, "runs")
+    bars.count("dagger", 1, 2, "loops")
+    bars.log("dagger: rdl seed 0: +40 frames in 1 rounds")
+    bars.close()
+    text = term.getvalue()
+    assert "reproduce: eval: 4 runs of 10 steps on test" in text
+    assert "reproduce eval" in text and "4/4" in text and "runs/s" in text
+    assert "reproduce dagger" in text and "1/2" in text and "loops" in text
+    assert "reproduce: dagger: rdl seed 0" in text
+    assert "runs done" not in text, "on a terminal the bar replaces the count lines"
+
+
+def test_stage_bars_without_a_terminal_keep_plain_lines() -> None:
+    from rdlnav.cli.progress import StageBars
+
+    out = io.StringIO()
+    bars = StageBars("reproduce", stream=out)
+    bars.log("train: 5 controllers x 2 seeds")
+    bars.count("eval", 1, 3, "runs")
+    assert out.getvalue().splitlines() == [
+        "reproduce: train: 5 controllers x 2 seeds",
+        "reproduce: eval: 1/3 runs done",
+    ]

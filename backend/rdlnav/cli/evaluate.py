@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from rdlnav.cli.args import add_json, add_mode, add_world, fail, positive_int
-from rdlnav.cli.progress import Progress
+from rdlnav.cli.progress import Progress, StageBars
 
 __all__ = ["register"]
 
@@ -166,12 +166,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     cfg = QUICK if args.quick else FULL
     if args.workers:
         cfg = replace(cfg, workers=args.workers)
+    bars = StageBars("reproduce")
     try:
         doc = reproduce(
-            cfg, out, worlds_dir=settings.worlds_dir, evaluations_dir=settings.evaluations_dir
+            cfg,
+            out,
+            worlds_dir=settings.worlds_dir,
+            evaluations_dir=settings.evaluations_dir,
+            log=bars.log,
+            count=bars.count,
         )
     except FileExistsError as e:
         return fail(e)
+    finally:
+        bars.close()
     print(markdown_table(doc["table"]))
     claim = doc["claim"]
     for c in claim["checks"]:

@@ -77,3 +77,44 @@ class Progress:
         if self._bar is not None:
             self._bar.close()
             self._bar = None
+
+
+class StageBars:
+    """Progress of a pipeline of stages (reproduce): a bar per stage on a terminal, with the
+    pipeline's lines above it; plain lines otherwise ("<stage>: k/n <unit> done").
+
+    `log` and `count` are the pipeline's two callbacks (rdlnav.evaluation.progress.Tell).
+    """
+
+    def __init__(self, prefix: str, *, stream: TextIO | None = None) -> None:
+        self.prefix = prefix
+        self.stream = stream or sys.stderr
+        self._stage: str | None = None
+        self._bar: Progress | None = None
+
+    def log(self, line: str) -> None:
+        """A line of the pipeline's, above the bar if one is drawn."""
+        text = f"{self.prefix}: {line}"
+        if self._bar is not None:
+            self._bar.write(text)
+        else:
+            print(text, file=self.stream, flush=True)
+
+    def count(self, stage: str, done: int, total: int, unit: str) -> None:
+        """`done` of the stage's `total` units are finished."""
+        if not self.stream.isatty():
+            self.log(f"{stage}: {done}/{total} {unit} done")
+            return
+        if stage != self._stage or self._bar is None:
+            self.close()
+            self._stage = stage
+            self._bar = Progress(f"{self.prefix} {stage}", total, unit=unit, stream=self.stream)
+        self._bar.update(done)
+        if done >= total:
+            self._bar = None
+
+    def close(self) -> None:
+        """End the bar being drawn, if any."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
