@@ -2,6 +2,7 @@
 // follow one live over server-sent events (progress, loss charts, warnings), list jobs and models.
 import { openCard, shippedBadge } from "/static/lib/card.js";
 import { $, el, option, row, say } from "/static/lib/dom.js";
+import { daggerResult } from "/static/dagger.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { active, fmtTime, jobPanel, progressText } from "/static/lib/jobs.js";
 import { mountNav } from "/static/lib/nav.js";
@@ -59,6 +60,7 @@ function onProgress(e) {
 }
 
 function jobName(job) {
+  if (job.kind === "dagger") return `DAgger ${job.params.controller} (${job.params.mode})`;
   return job.kind === "collect" ? "collect with the expert" : job.params.controller;
 }
 
@@ -115,7 +117,9 @@ function showResult(job) {
   box.innerHTML = "";
   const warnings = job.result.warnings || [];
   box.classList.toggle("warn", warnings.length > 0);
-  if (job.kind === "collect") collectResult(job); else trainResult(job);
+  if (job.kind === "collect") collectResult(job);
+  else if (job.kind === "dagger") daggerResult(job, box);
+  else trainResult(job);
   if (warnings.length) {
     box.prepend(el("div", `${warnings.length === 1 ? "1 warning" : `${warnings.length} warnings`}: this result needs care`, "warn-head"));
     box.appendChild(warningList(warnings));
@@ -261,6 +265,8 @@ $("collect-form").addEventListener("submit", (e) => {
   }, "collecting with the expert");
 });
 
+// A job another section of the page started (the DAgger form): the panel follows it.
+window.addEventListener("job-started", (e) => { panel.follow(e.detail); panel.load(); });
 $("controller").addEventListener("change", () => { showKindHelp(); checkSoon(); });
 $("episodes").addEventListener("input", checkSoon);
 

@@ -78,6 +78,8 @@ class _Reporter:
         """The bar's position after this event, if it moves it."""
         if event.get("phase") == "eval" and "run" in event:
             return (event["run"] + 1) / event["runs"]
+        if event.get("phase") == "dagger" and "round" in event:  # round 0 is the start model
+            return (event["round"] + 1) / (event["rounds"] + 1)
         if "epoch" not in event:
             return None
         frac = event["epoch"] / event["epochs"]
@@ -220,8 +222,30 @@ def _collected(metrics: dict[str, Any]) -> str:
     )
 
 
+def _run_dagger(
+    params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
+) -> JobOutcome:
+    """A DAgger job: rounds of driving watched by the expert, retraining and validation."""
+    from rdlnav.jobs.dagger import run_dagger_job
+    from rdlnav.settings import get_settings
+
+    _one_thread()
+    return run_dagger_job(
+        params | {"run": params.get("run") or f"job-{report.job_id}"},
+        db_url=str(engine.url.render_as_string(hide_password=False)),
+        models_dir=models_dir,
+        worlds_dir=get_settings().worlds_dir,
+        report=report,
+        should_stop=report.should_stop,
+    )
+
+
 Run = Callable[[dict[str, Any], _Reporter, Engine, Path], JobOutcome]
-_RUNS: dict[str, Run] = {"eval": _run_eval, "collect": _run_collect}  # any other: training
+_RUNS: dict[str, Run] = {  # any other kind: training
+    "eval": _run_eval,
+    "collect": _run_collect,
+    "dagger": _run_dagger,
+}
 
 
 def _start(engine: Engine, job_id: int) -> tuple[str, dict[str, Any]]:

@@ -1,4 +1,4 @@
-"""Jobs (training, evaluation, collection with the expert): submit, list, cancel, follow as
+"""Jobs (training, evaluation, collection with the expert, DAgger): submit, list, cancel, follow as
 server-sent events; the data check of a training job before it starts."""
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ from rdlnav.evaluation import resolve_model
 from rdlnav.jobs.collect import CollectCfg, Label
 from rdlnav.learning import ModelError, load_record, parse_selector
 from rdlnav.learning.config import TrainCfg
+from rdlnav.learning.dagger import DaggerCfg
+from rdlnav.learning.dagger import Mode as DaggerMode
 from rdlnav.learning.dataset import SelectorError
 from rdlnav.learning.kinds import ControllerKind
 from rdlnav.learning.training import check_training_data
@@ -45,6 +47,7 @@ __all__ = ["router"]
 router = APIRouter(prefix="/api")
 _DEFAULTS = TrainCfg()
 _COLLECT = CollectCfg()
+_DAGGER = DaggerCfg(controller=_DEFAULTS.controller)
 _MAX_FRAMES = 200_000  # a collect job's frames: about an hour of simulation at full speed
 
 
@@ -93,16 +96,38 @@ class CollectRequest(Body):
     start: int = Field(default=_COLLECT.start, ge=0, le=10_000)
 
 
+class DaggerRequest(Body):
+    """A DAgger job: the model drives watched by the expert, is retrained on the takeovers and
+    validated on the Train world, round by round (`rdlnav dagger`)."""
+
+    kind: Literal["dagger"]
+    controller: ControllerKind = _DEFAULTS.controller
+    rounds: int = Field(default=_DAGGER.rounds, ge=1, le=10)
+    frames_per_round: int = Field(default=_DAGGER.frames_per_round, ge=1, le=_MAX_FRAMES)
+    mode: DaggerMode = _DAGGER.mode
+    seed: int = Field(default=_DAGGER.seed, ge=0, le=2**31 - 1)
+    world: str = Field(
+        default=_DAGGER.world, min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
+    )
+    episode_steps: int = Field(default=_DAGGER.episode_steps, ge=1, le=_MAX_FRAMES)
+    epochs: int | None = Field(default=None, ge=1, le=100_000)
+    val_steps: int = Field(default=_DAGGER.val_steps, ge=1, le=50_000)
+    base_model: str | None = Field(default=None, max_length=200)
+    demos: str = Field(default="tag=demo", min_length=1, max_length=500)
+
+
 def _job_kind(body: Any) -> str:
     kind = body.get("kind", "train") if isinstance(body, dict) else getattr(body, "kind", "train")
-    return kind if kind in ("train", "eval", "collect") else "train"  # train names a bad kind
+    known = ("train", "eval", "collect", "dagger")
+    return kind if kind in known else "train"  # train names a bad kind
 
 
 # A body without "kind" is a training job.
 JobRequest = Annotated[
     Annotated[TrainRequest, PickTag("train")]
     | Annotated[EvalRequest, PickTag("eval")]
-    | Annotated[CollectRequest, PickTag("collect")],
+    | Annotated[CollectRequest, PickTag("collect")]
+    | Annotated[DaggerRequest, PickTag("dagger")],
     Discriminator(_job_kind),
 ]
 
@@ -151,6 +176,9 @@ def create_job(
         params = body.model_dump() | {"world_path": _world_path(body.world, live)}
         job = executor.submit(kind="collect", params=params)
         return JobPublic.model_validate(job, from_attributes=True)
+    if isinstance(body, DaggerRequest):
+        job = executor.submit(kind="dagger", params=_dagger_params(body, live, models_dir))
+        return JobPublic.model_validate(job, from_attributes=True)
     for name in ("episodes", "autoencoder_episodes"):
         try:
             parse_selector(getattr(body, name))
@@ -178,6 +206,30 @@ def _world_path(name: str, live: LiveSession) -> str:
     if name in list_worlds():
         return name
     raise HTTPException(422, f"world: no world named {name!r}; known: {list_worlds()}")
+
+
+def _dagger_params(body: DaggerRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
+    """A DAgger job's parameters, with the world file it drives; 422 names a bad field."""
+    try:
+        parse_selector(body.demos)
+    except SelectorError as e:
+        raise HTTPException(422, f"demos: {e}") from None
+    if body.base_model:
+        try:
+            record = load_record(body.base_model, models_dir, allow_paths=False)
+        except ModelError as e:
+            raise HTTPException(422, f"base_model: {e}") from None
+        if record.kind != body.controller:
+            raise HTTPException(
+                422, f"base_model: {record.id} is a {record.kind}, not a {body.controller}"
+            )
+    return body.model_dump() | {"world_path": _world_path(body.world, live)}
+
+
+@router.get("/dagger/defaults")
+def dagger_defaults() -> dict[str, Any]:
+    """The values a DAgger job gets for every one it leaves unset."""
+    return _DAGGER.as_dict()
 
 
 def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:

@@ -1,0 +1,58 @@
+"""The training page's DAgger section in a real headless Chromium: a tiny job started from the
+form, its rounds charted and listed, its result in the job panel."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from tests.conftest import record_demos, start_server, write_world
+from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+
+
+def test_dagger_from_the_browser(tmp_path: Path) -> None:
+    db, world = tmp_path / "d.db", write_world(tmp_path)
+    record_demos(db, world)
+    proc, base = start_server(db=db, world=world, home=tmp_path)
+    errors: list[str] = []
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page(viewport={"width": 1440, "height": 900})
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(f"{base}/train")
+            page.wait_for_function("document.querySelector('#dg-world').options.length > 0")
+            page.select_option("#dg-world", "tiny")
+            page.select_option("#dg-controller", "mlp")
+            page.fill("#dg-rounds-n", "1")
+            page.fill("#dg-frames", "20")
+            page.select_option("#dg-mode", "all")
+            page.fill("#dg-epochs", "2")
+            page.fill("#dg-val-steps", "15")
+            page.click("#dagger-start")
+            page.wait_for_function(
+                "document.querySelectorAll('#dg-rounds tr').length === 2", timeout=240_000
+            )
+            page.wait_for_function(
+                "document.querySelector('#dg-job').textContent.includes('succeeded')"
+            )
+            cells = page.eval_on_selector_all(
+                "#dg-rounds tr", "trs => trs.map(tr => [...tr.cells].map(td => td.textContent))"
+            )
+            assert [c[0] for c in cells] == ["0", "1"] and cells[1][2] == "20"
+            for fig in ("dg-val-chart", "dg-data-chart"):
+                assert page.eval_on_selector(f"#{fig}", "f => !f.hidden")
+            legend = page.eval_on_selector_all(
+                "#dg-data-chart .u-legend .u-series th", "ths => ths.map(t => t.textContent)"
+            )
+            assert "frames added" in legend and "takeover share (%)" in legend
+            assert page.inner_text("#job-title").startswith("1 · DAgger mlp (all)")
+            page.wait_for_function(
+                "document.querySelector('#result').textContent.includes('1 rounds, 20 frames')"
+            )
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    assert errors == []
