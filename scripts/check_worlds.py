@@ -42,17 +42,20 @@ def drive(seed: int, start: int, steps: int) -> dict[str, Any]:
     return info | result.as_dict()
 
 
-def _table(rows: list[dict[str, Any]]) -> str:
-    head = f"{'world':>8} {'route m':>7} {'start':>5} {'m':>6} {'falls':>5} {'near':>5} {'far':>5}"
-    lines = [head + f" {'lost':>5}  falls at"]
-    for r in rows:
-        f = r["failures"]
-        lines.append(
-            f"{'gen:' + str(r['seed']):>8} {r['length_m']:7.1f} {r['start']:5d} "
-            f"{r['distance_m']:6.0f} {f['falling']:5d} {f['too_near_wall']:5d} "
-            f"{f['too_far_wall']:5d} {f['lost_trajectory']:5d}  {r['falls_at'] or ''}"
-        )
-    return "\n".join(lines)
+HEAD = (
+    f"{'world':>8} {'route m':>7} {'start':>5} {'m':>6} {'falls':>5} {'near':>5} {'far':>5} "
+    f"{'lost':>5}  falls at"
+)
+
+
+def _row(r: dict[str, Any]) -> str:
+    """One drive's line of the table: its world, start, distance and failure counts."""
+    f = r["failures"]
+    return (
+        f"{'gen:' + str(r['seed']):>8} {r['length_m']:7.1f} {r['start']:5d} "
+        f"{r['distance_m']:6.0f} {f['falling']:5d} {f['too_near_wall']:5d} "
+        f"{f['too_far_wall']:5d} {f['lost_trajectory']:5d}  {r['falls_at'] or ''}"
+    )
 
 
 def main() -> int:
@@ -61,13 +64,16 @@ def main() -> int:
     p.add_argument("--seeds", type=int, nargs="+", default=list(range(101, 121)))
     p.add_argument("--starts", type=int, nargs="+", default=[0, 1])
     p.add_argument("--steps", type=int, default=1800)
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = p.parse_args()
     jobs = [(seed, start) for seed in args.seeds for start in args.starts]
+    print(HEAD, flush=True)
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         futures = [pool.submit(drive, seed, start, args.steps) for seed, start in jobs]
-        rows = [f.result() for f in futures]
-    print(_table(rows))
+        rows = []
+        for future in futures:  # in order of seed and start, each as soon as it is done
+            rows.append(future.result())
+            print(_row(rows[-1]), flush=True)
     total = {k: sum(r["failures"][k] for r in rows) for k in rows[0]["failures"]}
     fell = sum(1 for r in rows if r["failures"]["falling"])
     print(

@@ -154,16 +154,18 @@ def test_world_check_names_a_start_pose_in_a_pit(
     assert "starts[0]" in capsys.readouterr().out
 
 
-def test_the_expert_drives_a_generated_world_without_falling() -> None:
+def test_the_expert_drives_past_two_pairs_of_pits_without_falling() -> None:
     from rdlnav.control import rollout
     from rdlnav.control.expert import ExpertController
     from rdlnav.sim import Simulation
 
     world = load_world("gen:101")
+    pits = [(p.x, p.y) for p in world.spec.terrain.pits]
     sim = Simulation(world)
     try:
-        result = rollout(sim, ExpertController(world), steps=150, start=1)
+        result = rollout(sim, ExpertController(world), steps=150, start=0)
     finally:
         sim.close()
     assert result.failures.as_dict()["falling"] == 0
-    assert result.distance_m > 15
+    passed = {i for x, y in result.path for i, p in enumerate(pits) if math.dist((x, y), p) < 2.5}
+    assert len(passed) >= 4  # start 0 of gen:101 lies 5 m before two outer-then-path pairs

@@ -120,6 +120,10 @@ class _Layout:
     def wrap(self, s: float) -> float:
         return s % self.route.length
 
+    def take(self, lo: float, hi: float) -> None:
+        """Keep the stretch from lo to hi for the pit just placed."""
+        self.taken.append((self.wrap(lo), self.wrap(lo) + hi - lo))
+
     def free(self, lo: float, hi: float) -> bool:
         """Is the stretch from lo to hi (hi > lo, any wrap) clear of every taken one?"""
         length = self.route.length
@@ -143,8 +147,9 @@ class _Layout:
         x, y, _ = self.route.pose_at(self.wrap(s), offset)
         x, y = round(x, 2), round(y, 2)  # world files give positions to the centimetre
         ps, pd = self.route.project(np.array([[x, y]]))
-        gap = abs((float(ps[0]) - self.wrap(s) + self.route.length / 2) % self.route.length)
-        if abs(float(pd[0]) - offset) > 0.02 or abs(gap - self.route.length / 2) > 0.5:
+        half = self.route.length / 2
+        along = (float(ps[0]) - self.wrap(s) + half) % self.route.length - half
+        if abs(float(pd[0]) - offset) > 0.02 or abs(along) > 0.5:
             return None
         return x, y
 
@@ -190,7 +195,7 @@ def _pairs(rng: np.random.Generator, layout: _Layout, cfg: PlacementCfg) -> list
         outer = layout.pit(s0, cfg.outer_offset_m, cfg.outer_radius_m, cfg.pair_depth_m)
         path = layout.pit(s1, cfg.pair_path_offset_m, cfg.pair_path_radius_m, cfg.pair_depth_m)
         if outer and path:
-            layout.taken.append((layout.wrap(lo), layout.wrap(lo) + hi - lo))
+            layout.take(lo, hi)
             out += [outer, path]
     raise PlacementError(f"room for {len(out) // 2} of {cfg.pairs} pairs of pits")
 
@@ -205,7 +210,7 @@ def _far_pit(rng: np.random.Generator, layout: _Layout, cfg: PlacementCfg) -> li
             continue
         pit = layout.pit(s, round(rng.uniform(*cfg.far_offset_m), 2), r, cfg.far_depth_m)
         if pit:
-            layout.taken.append((layout.wrap(lo), layout.wrap(lo) + hi - lo))
+            layout.take(lo, hi)
             return [pit]
     raise PlacementError("no room for the far pit")
 
@@ -245,7 +250,7 @@ def _path_pits(
         offset = round(float(rng.uniform(*cfg.path_offset_m)), 2)
         pit = layout.pit(s, offset, r, float(rng.uniform(*cfg.path_depth_m)))
         if pit:
-            layout.taken.append((layout.wrap(lo), layout.wrap(lo) + hi - lo))
+            layout.take(lo, hi)
             out.append(pit)
     return out
 
