@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -105,3 +106,28 @@ def test_every_kind_trains_saves_loads_and_drives(
     # float32 rounding, relative to the outputs' range: least squares on a one-epoch encoder's
     # features gives large weights that cancel.
     assert driven == pytest.approx(offline, abs=1e-3 * max(1.0, float(np.abs(offline).max())))
+
+
+def test_rdl_training_blanks_the_command_history_in_the_share_configured(
+    demos: tuple[Path, Engine], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The Elman layer's fit gets the history dropout of its config, on the last two inputs."""
+    from rdlnav.learning import recurrent
+
+    seen: list[object] = []
+    real_fit = recurrent.fit
+
+    def spy(*args: object, **kwargs: object) -> None:
+        seen.append(kwargs.get("dropout"))
+        real_fit(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(recurrent, "fit", spy)
+    _, engine = demos
+    for share in (0.0, 0.5):
+        base = TrainCfg.from_params({"episodes": "tag=demo", "epochs": 1, "autoencoder_epochs": 1})
+        cfg = replace(base, rdl=replace(base.rdl, history_dropout=share))
+        rec = train(cfg, engine=engine, models_dir=tmp_path)
+        assert rec.config["rdl"]["history_dropout"] == share
+    assert seen[0] is None
+    drop = seen[1]
+    assert isinstance(drop, recurrent.InputDropout) and drop.p == 0.5 and drop.columns == (22, 23)

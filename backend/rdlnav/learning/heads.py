@@ -107,6 +107,7 @@ class RecurrentHead(Head):
         self.schedule = schedule
         self.config = config
         self.standardize_inputs = standardize_inputs
+        self.dropout: recurrent.InputDropout | None = None  # set by training, training only
 
     @property
     def classes(self) -> bool:
@@ -124,6 +125,7 @@ class RecurrentHead(Head):
             validate=(lambda: self.evaluate(val)["loss"]) if val else None,
             progress=progress,
             should_stop=should_stop,
+            dropout=self.dropout,
         )
 
     @torch.no_grad()

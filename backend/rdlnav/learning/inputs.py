@@ -15,12 +15,22 @@ import numpy as np
 import torch
 
 from rdlnav.learning.nets import Encoder
+from rdlnav.learning.recurrent import InputDropout
 from rdlnav.perception import FEATURE_NAMES, PerceptionCfg
 
-__all__ = ["N_EXPERT", "N_GRID", "InputPath", "frozen_encoder", "grid_normalisation"]
+__all__ = [
+    "HISTORY_FEATURES",
+    "N_EXPERT",
+    "N_GRID",
+    "InputPath",
+    "frozen_encoder",
+    "grid_normalisation",
+    "history_dropout",
+]
 
 N_GRID = PerceptionCfg().n_depth  # the depth grid's values lead the feature vector
 N_EXPERT = len(FEATURE_NAMES) - N_GRID  # the expert features follow them
+HISTORY_FEATURES = ("prev_command", "sum_last_commands")  # 0 when no command has been applied
 
 
 def grid_normalisation(grids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,3 +103,15 @@ class InputPath:
 
 
 _STATS = ("grid_mean", "grid_std", "input_mean", "input_std")
+
+
+def history_dropout(path: InputPath, p: float) -> InputDropout | None:
+    """Blanking of the command-history inputs of `path` to their value with no history (a
+    command of 0), in a share `p` of the training windows; None when p is 0 or there are none."""
+    if p <= 0 or not path.expert_features:
+        return None
+    expert = list(FEATURE_NAMES[N_GRID:])
+    columns = tuple(path.n_inputs - N_EXPERT + expert.index(name) for name in HISTORY_FEATURES)
+    zero = np.zeros((1, len(FEATURE_NAMES)), np.float32)
+    fill = path(zero)[0] if path.input_mean is not None else np.zeros(path.n_inputs)
+    return InputDropout(columns=columns, fill=tuple(float(fill[c]) for c in columns), p=p)

@@ -101,6 +101,10 @@ class RDLCfg:
     # Standardise the 24 inputs (training-set mean and std) before the Elman layer: the
     # encoder's logistic features and the guideline positions have very different scales.
     standardize_inputs: bool = True
+    # Training only: the share of windows in which the command-history inputs (previous
+    # command, sum of the last five) are blanked to "no history", so that the Elman layer
+    # cannot lean on copying its previous command where the frame is ambiguous.
+    history_dropout: float = 0.0
 
 
 class ElmanRDL(nn.Module):

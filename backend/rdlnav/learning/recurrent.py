@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -13,7 +14,15 @@ from rdlnav.control import COMMANDS
 from rdlnav.learning.nets import SCALE
 from rdlnav.learning.progress import Cancelled, Progress, StopCheck
 
-__all__ = ["COMMAND_VALUES", "RecurrentNet", "Schedule", "command_index", "cross_entropy", "fit"]
+__all__ = [
+    "COMMAND_VALUES",
+    "InputDropout",
+    "RecurrentNet",
+    "Schedule",
+    "command_index",
+    "cross_entropy",
+    "fit",
+]
 
 Seqs = list[tuple[np.ndarray, np.ndarray]]  # per episode: inputs (T, n) and commands (T,), degrees
 COMMAND_VALUES = torch.tensor(COMMANDS.values, dtype=torch.float32)
@@ -44,6 +53,26 @@ class Schedule(Protocol):
     lr: float
     weight_decay: float
     clip_grad: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class InputDropout:
+    """Training only: in each window of each episode, with probability `p`, some inputs are
+    replaced by fixed values (those of a frame that carries no information in them)."""
+
+    columns: tuple[int, ...]
+    fill: tuple[float, ...]
+    p: float
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        """x: (batch, time, n) -> a copy, the columns filled in the windows drawn."""
+        drop = torch.rand(x.shape[0]) < self.p
+        if not bool(drop.any()):
+            return x
+        x = x.clone()
+        for col, value in zip(self.columns, self.fill, strict=True):
+            x[drop, :, col] = value
+        return x
 
 
 def command_index(degrees: torch.Tensor) -> torch.Tensor:
@@ -82,12 +111,13 @@ def _epoch(
     opt: torch.optim.Optimizer,
     batches: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]],
     clip: float,
+    dropout: InputDropout | None = None,
 ) -> float:
     """One pass over the windows, the state carried from each to the next; the mean loss."""
     state = net.initial_state(len(batches[0][0]))
     total, count = 0.0, 0.0
     for x, y, m in batches:
-        out, state = net(x, state)
+        out, state = net(x if dropout is None else dropout(x), state)
         if net.classes:  # cross-entropy over the commands
             target = command_index(y * SCALE)
             per_step = torch.nn.functional.cross_entropy(
@@ -114,16 +144,17 @@ def fit(
     validate: Callable[[], float] | None,
     progress: Progress,
     should_stop: StopCheck,
+    dropout: InputDropout | None = None,
 ) -> None:
     """Adam on the masked loss, window by window; `validate` (the loss on held-out episodes)
-    picks the epoch whose weights are kept."""
+    picks the epoch whose weights are kept; `dropout` blanks inputs in training windows."""
     batches = _windows(seqs, schedule.window)
     opt = torch.optim.Adam(net.parameters(), lr=schedule.lr, weight_decay=schedule.weight_decay)
     best: tuple[float, dict[str, torch.Tensor]] | None = None
     for epoch in range(schedule.epochs):
         if should_stop():
             raise Cancelled
-        mean_loss = _epoch(net, opt, batches, schedule.clip_grad)
+        mean_loss = _epoch(net, opt, batches, schedule.clip_grad, dropout)
         if epoch % 10 == 0 or epoch == schedule.epochs - 1:
             event: dict[str, Any] = {
                 "phase": "controller",

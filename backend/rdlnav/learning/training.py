@@ -39,7 +39,13 @@ from rdlnav.learning.guardrails import (
     summarise,
 )
 from rdlnav.learning.heads import Head, RecurrentHead, build_head
-from rdlnav.learning.inputs import N_GRID, InputPath, frozen_encoder, grid_normalisation
+from rdlnav.learning.inputs import (
+    N_GRID,
+    InputPath,
+    frozen_encoder,
+    grid_normalisation,
+    history_dropout,
+)
 from rdlnav.learning.kinds import KindSpec, kind_spec
 from rdlnav.learning.nets import SCALE, Encoder
 from rdlnav.learning.progress import Progress, StopCheck, never, quiet
@@ -87,6 +93,8 @@ def train(
     head = build_head(spec, path.n_inputs, cfg)
     if head.standardize_inputs:
         path = path.standardised_on([e.features for e in train_eps])
+    if isinstance(head, RecurrentHead) and spec.net == "elman":
+        head.dropout = history_dropout(path, cfg.rdl.history_dropout)
     train_seqs, val_seqs = _seqs(path, train_eps), _seqs(path, val_eps)
     progress(_head_event(spec, head, train_eps))
     val_losses: list[tuple[int, float]] = []
