@@ -216,6 +216,7 @@ def _round_zero(
         "takeovers": 0,
         "takeover_share": None,
         "reasons": {},
+        "val_mse": record.metrics.get("val_mse"),
     }
     row["val"] = validate(
         world,
