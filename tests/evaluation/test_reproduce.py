@@ -18,7 +18,7 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
         [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out), "--json"],
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
         env=env,
     )
     assert r.returncode == 0, r.stderr[-3000:]
@@ -49,9 +49,26 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert all(isinstance(r["pits_met"], int) and r["pits_met"] >= 0 for r in runs)
     # The evaluation page finds the reproduction's evaluations, grouped.
     stored = sorted(p.name for p in (tmp_path / "registry" / "evaluations").iterdir())
-    kinds = ("expert", "mlp", "mlp-lstm", "rdl", "rdl-grid", "sdl")
+    kinds = ("expert", "mlp", "mlp-lstm", "rdl", "rdl-dagger", "rdl-grid", "sdl")
     assert stored == [f"{doc['group']}-{k}" for k in kinds]
+    folder = tmp_path / "registry" / "evaluations" / stored[4]
+    dagger = json.loads((folder / "results.json").read_text())
+    assert dagger["worlds"] == ["test", "gen-101"] and len(dagger["runs"]) == 4
+    assert (folder / "trajectories-gen-101.png").exists()
     assert "RDL without autoencoder" in report and "**What the autoencoder does.**" in report
+
+    # Beyond the paper: one DAgger round from each RDL seed's model, measured on the Test and
+    # the generated world; its takeovers are intervention episodes in the reproduction's data.
+    (loop0, loop1) = doc["dagger_loops"]
+    assert [r["round"] for r in loop0["rounds"]] == [0, 1]
+    assert loop0["rounds"][0]["model_id"] == doc["controllers"]["rdl"]["runs"][0]["model_id"]
+    rows = [(r["controller"], r["round"]) for r in doc["dagger"]]
+    assert rows == [("rdl", 0), ("rdl", 1), ("expert", None)]
+    assert set(doc["dagger"][1]["worlds"]) == {"test", "gen-101"}
+    assert len(doc["dagger_runs"]["rdl@1"]) == 4  # per seed: the Test world and gen-101
+    assert doc["dagger_targets"]["controller"] == "rdl"
+    assert "## Beyond the paper: DAgger" in report
+    assert (out / doc["figures"]["rdl-dagger"]).read_bytes()[:4] == b"\x89PNG"
 
     again = subprocess.run(
         [sys.executable, "-m", "rdlnav.cli", "reproduce", "--quick", "--out", str(out)],

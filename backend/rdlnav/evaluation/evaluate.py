@@ -36,6 +36,7 @@ __all__ = [
     "list_evaluations",
     "load_evaluation",
     "resolve_model",
+    "write_evaluation",
 ]
 
 RESULTS = "results.json"
@@ -176,7 +177,7 @@ def evaluate(
         wall_s=round(time.perf_counter() - t0, 2),
         path=str(out),
     )
-    _write(record, [spec for _, spec in worlds], out)
+    write_evaluation(record, [spec for _, spec in worlds], out)
     return record
 
 
@@ -190,8 +191,9 @@ def figure_file(doc: Mapping[str, Any], world: str | None = None) -> str:
     return f"trajectories-{world}.png"
 
 
-def _write(record: EvaluationRecord, specs: Sequence[WorldSpec], out: Path) -> None:
-    """The evaluation's folder: a figure per world and its results.json."""
+def write_evaluation(record: EvaluationRecord, specs: Sequence[WorldSpec], out: Path) -> None:
+    """The evaluation's folder `out`: a figure per world (`specs`, first the record's first
+    world) and its results.json."""
     from rdlnav.evaluation.stats import summarize
 
     out.mkdir(parents=True, exist_ok=True)

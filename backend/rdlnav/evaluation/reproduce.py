@@ -5,11 +5,15 @@ Stages, each timed:
    driver; labels are the expert's intention, the noise steers, see `rdlnav collect --label`)
    plus random-drive frames, which only the autoencoder sees;
 2. train: one autoencoder, then every controller kind with every seed;
-3. eval: each seed's model drives one run on the Test world from its own start pose (run k
-   from start pose k), so each controller has as many independent runs as seeds; the expert
-   drives the same start poses as a reference;
-4. report: REPORT.md (Table I beside the paper's, the claim check, figures, environment,
-   timings) and results.json.
+3. eval: each seed's model drives from `starts_per_seed` start poses of the Test world (seed
+   k from poses k, k + n, ... for n seeds), so no two seeds share a pose; the expert drives
+   the same poses as a reference;
+4. dagger (beyond the paper): from each seed's model of the `dagger_controllers`, a DAgger
+   loop on the Train world (evaluation/dagger_stage.py); every round's model on the Test
+   world, the first and last rounds' models and the expert on the generated worlds;
+5. report: REPORT.md (Table I beside the paper's, the claim check with intervals and
+   p-values, the DAgger rounds and their targets, figures, environment, timings) and
+   results.json.
 
 Everything lives in the output folder (its own SQLite file and model registry), so a
 reproduction never mixes with the user's recordings; its evaluations are also stored, under a
@@ -19,32 +23,33 @@ group named after the folder, where the evaluation page finds them.
 from __future__ import annotations
 
 import json
-import os
-import platform
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rdlnav.evaluation.dagger_stage import DaggerPlan, dagger_rounds, evaluate_rounds, run_loops
 from rdlnav.evaluation.executors import run_many
 from rdlnav.evaluation.figure import draw_trajectories
+from rdlnav.evaluation.progress import Count, Log, Tell
 from rdlnav.evaluation.record import EvalConfig, evaluation_record
 from rdlnav.evaluation.report import render_report
+from rdlnav.evaluation.results import results_document, strip_path
 from rdlnav.evaluation.run import RunSpec
 from rdlnav.evaluation.stages import collect, train_all
 from rdlnav.evaluation.stats import summarize
-from rdlnav.evaluation.table import EXPERT, PAPER, check_claim, label, table_one
-from rdlnav.learning.kinds import ABLATIONS, PAPER_KINDS
+from rdlnav.evaluation.table import EXPERT, label
+from rdlnav.evaluation.targets import dagger_targets
+from rdlnav.learning.kinds import ABLATIONS, END_TO_END, METHOD, PAPER_KINDS
 from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
 
-Log = Callable[[str], None]
+_DAGGER = "-dagger"  # a figure key's suffix: the kind's models after the DAgger rounds
 Runs = dict[str, list[dict[str, Any]]]
 
 
@@ -60,11 +65,19 @@ class ReproduceCfg:
     random_frames: int = 2000
     seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
     eval_steps: int = 1800
+    starts_per_seed: int = 2
     controllers: tuple[str, ...] = (*PAPER_KINDS, *ABLATIONS)
     expert_reference: bool = True
     epochs: int | None = None  # None: each controller's own default (nets.py)
     autoencoder_epochs: int | None = None
     workers: int | None = None  # None: one per core
+    # Beyond the paper: DAgger loops from these kinds' models; () skips the stage.
+    dagger_controllers: tuple[str, ...] = (METHOD, END_TO_END)
+    dagger_rounds: int = 3
+    dagger_frames_per_round: int = 940  # 3 x 940 driven steps: at most half the demos again
+    dagger_mode: str = "gated"
+    dagger_val_starts: tuple[int, ...] = (1,)  # Train-world validation poses, each round
+    generated_worlds: tuple[str, ...] = ("gen:101", "gen:102", "gen:103")
 
 
 FULL = ReproduceCfg()
@@ -74,8 +87,13 @@ QUICK = ReproduceCfg(
     random_frames=160,
     seeds=(0, 1),
     eval_steps=150,
+    starts_per_seed=1,
     epochs=15,
     autoencoder_epochs=10,
+    dagger_controllers=(METHOD,),
+    dagger_rounds=1,
+    dagger_frames_per_round=120,
+    generated_worlds=("gen:101",),
 )
 
 
@@ -98,8 +116,11 @@ def reproduce(
     worlds_dir: Path,
     evaluations_dir: Path | None = None,
     log: Log = _stderr,
+    count: Count | None = None,
 ) -> dict[str, Any]:
-    """Run the experiment into `out`; returns results.json's content."""
+    """Run the experiment into `out`; returns results.json's content. Lines go to `log`;
+    each stage's finished runs and loops to `count` (default: lines to `log` as well)."""
+    tell = Tell(log, count)
     test_path, test_spec = _prepare(cfg, out, worlds_dir)
     db, models_dir = out / "data.db", out / "models"
     timings: dict[str, float] = {}
@@ -109,14 +130,32 @@ def reproduce(
     with _timed(timings, "train"):
         models = _train(cfg, db, models_dir, log)
     with _timed(timings, "eval"):
-        by_controller = _evaluate(cfg, models, test_path, test_spec.name, log)
+        by_controller = _evaluate(cfg, models, test_path, test_spec.name, tell)
+    beyond: dict[str, Any] = {}
+    if cfg.dagger_controllers:
+        with _timed(timings, "dagger"):
+            places = _Places(db=db, models=models_dir, worlds=worlds_dir, test=test_path)
+            beyond = _dagger(cfg, models, by_controller, places, tell)
     with _timed(timings, "report"):
-        figures = _figures(cfg, test_spec, by_controller, out)
+        last_runs = beyond.pop("last_runs", {})
+        on_test = {k: [r for r in v if r["world"] == test_spec.name] for k, v in last_runs.items()}
+        figures = _figures(cfg, test_spec, by_controller | on_test, out)
         group = f"reproduce-{out.resolve().name}"
         if evaluations_dir is not None:
             _store(by_controller, models, cfg, test_spec.name, group, evaluations_dir, out)
+            _store_dagger(cfg, last_runs, group, evaluations_dir, worlds_dir)
     timings["total"] = round(time.perf_counter() - t_all, 1)
-    doc = _results(cfg, by_controller, data, models, figures, timings, group)
+    doc = results_document(
+        asdict(cfg),
+        by_controller,
+        data=data,
+        models=models,
+        figures=figures,
+        timings=timings,
+        group=group,
+    )
+    doc |= beyond
+    doc["dagger_targets"] = dagger_targets(doc)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     (out / "REPORT.md").write_text(render_report(doc, test_spec))
     log(f"done in {timings['total']:.0f} s: {out / 'REPORT.md'}")
@@ -133,7 +172,15 @@ def _prepare(cfg: ReproduceCfg, out: Path, worlds_dir: Path) -> tuple[Path, Worl
     test_path = resolve_world_path(cfg.test_world, worlds_dir).resolve()
     test_spec = load_world_spec(test_path)
     resolve_world_path(cfg.train_world, worlds_dir)  # fail before an hour of work, not after
+    _world_names(cfg.generated_worlds, worlds_dir)
     return test_path, test_spec
+
+
+def _world_names(worlds: tuple[str, ...], worlds_dir: Path) -> list[str]:
+    """The names the worlds' runs carry (a generated world `gen:N` is named `gen-N`)."""
+    from rdlnav.world import load_world_spec, resolve_world_path
+
+    return [load_world_spec(resolve_world_path(w, worlds_dir)).name for w in worlds]
 
 
 def _collect(cfg: ReproduceCfg, db: Path, worlds_dir: Path, log: Log) -> dict[str, int]:
@@ -166,33 +213,48 @@ def _train(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[dict
 def _specs(
     cfg: ReproduceCfg, models: list[dict[str, Any]], world: Path
 ) -> tuple[list[RunSpec], list[int | None]]:
-    """One run per model, seed s from start pose s; then the expert's from the same poses.
-    Beside each spec, the index of its model (None: the expert)."""
+    """Each model's runs, seed s from start poses s, s + n, ... (n seeds, `starts_per_seed`
+    of them); then the expert's from the same poses. Beside each spec, the index of its model
+    (None: the expert)."""
+    n, per = len(cfg.seeds), cfg.starts_per_seed
 
-    def spec(model: str, run: int, seed: int) -> RunSpec:
-        return RunSpec(
-            model=model, world=str(world), index=run, start=seed, seed=seed, steps=cfg.eval_steps
-        )
+    def runs(model: str, seed: int) -> list[RunSpec]:
+        i = cfg.seeds.index(seed)
+        return [
+            RunSpec(
+                model=model,
+                world=str(world),
+                index=i * per + j,
+                start=seed + j * n,
+                seed=seed,
+                steps=cfg.eval_steps,
+            )
+            for j in range(per)
+        ]
 
-    specs = [spec(m["path"], cfg.seeds.index(m["seed"]), m["seed"]) for m in models]
-    owners: list[int | None] = list(range(len(models)))
+    specs: list[RunSpec] = []
+    owners: list[int | None] = []
+    for k, m in enumerate(models):
+        specs += runs(m["path"], m["seed"])
+        owners += [k] * per
     if cfg.expert_reference:
-        specs += [spec(EXPERT, run, s) for run, s in enumerate(cfg.seeds)]
-        owners += [None] * len(cfg.seeds)
+        for s in cfg.seeds:
+            specs += runs(EXPERT, s)
+            owners += [None] * per
     return specs, owners
 
 
 def _evaluate(
-    cfg: ReproduceCfg, models: list[dict[str, Any]], world: Path, world_name: str, log: Log
+    cfg: ReproduceCfg, models: list[dict[str, Any]], world: Path, world_name: str, tell: Tell
 ) -> Runs:
     """Every run on the Test world, grouped by controller kind, each with its model's id."""
     specs, owners = _specs(cfg, models, world)
-    log(f"eval: {len(specs)} runs of {cfg.eval_steps} steps on {world_name}")
+    tell.log(f"eval: {len(specs)} runs of {cfg.eval_steps} steps on {world_name}")
     done = [0]
 
     def on_done(_r: dict[str, Any]) -> None:
         done[0] += 1
-        log(f"eval: {done[0]}/{len(specs)} runs done")
+        tell.done("eval", done[0], len(specs))
 
     results = run_many(specs, workers=cfg.workers, on_done=on_done)
     by_controller: Runs = {}
@@ -201,6 +263,59 @@ def _evaluate(
         r = r | {"model_id": None if owner is None else models[owner]["model_id"]}
         by_controller.setdefault(kind, []).append(r)
     return by_controller
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Places:
+    """A reproduction's database, model registry, worlds folder and Test world file."""
+
+    db: Path
+    models: Path
+    worlds: Path
+    test: Path
+
+
+def _dagger(
+    cfg: ReproduceCfg, models: list[dict[str, Any]], table_runs: Runs, at: _Places, tell: Tell
+) -> dict[str, Any]:
+    """The DAgger loops and their models' runs: results.json's "dagger" rows (one per kind
+    and round, and the expert's), each loop's rounds, and the last rounds' Test-world runs
+    for their trajectory figures."""
+    plan = DaggerPlan(
+        controllers=cfg.dagger_controllers,
+        rounds=cfg.dagger_rounds,
+        frames_per_round=cfg.dagger_frames_per_round,
+        episode_steps=cfg.episode_steps,
+        mode=cfg.dagger_mode,
+        val_starts=cfg.dagger_val_starts,
+        val_steps=cfg.eval_steps,
+        eval_steps=cfg.eval_steps,
+        epochs=cfg.epochs,
+        test_world=str(at.test),
+        test_starts=cfg.starts_per_seed,
+        other_worlds=cfg.generated_worlds,
+    )
+    loops = run_loops(
+        plan,
+        models,
+        db=at.db,
+        models_dir=at.models,
+        worlds_dir=at.worlds,
+        workers=cfg.workers,
+        tell=tell,
+    )
+    runs = evaluate_rounds(
+        plan, loops, seeds=cfg.seeds, models_dir=at.models, workers=cfg.workers, tell=tell
+    )
+    names = _world_names(cfg.generated_worlds, at.worlds)
+    rows = dagger_rounds(loops, runs, table_runs, names)
+    return {
+        "dagger": rows,
+        "generated_world_names": names,
+        "dagger_loops": loops,
+        "dagger_runs": {f"{k}@{r}": [strip_path(x) for x in v] for (k, r), v in runs.items()},
+        "last_runs": {k + _DAGGER: runs[(k, cfg.dagger_rounds)] for k in cfg.dagger_controllers},
+    }
 
 
 def _figures(cfg: ReproduceCfg, spec: WorldSpec, by_controller: Runs, out: Path) -> dict[str, str]:
@@ -213,12 +328,20 @@ def _figures(cfg: ReproduceCfg, spec: WorldSpec, by_controller: Runs, out: Path)
             spec,
             runs,
             fig,
-            title=f"{label(kind)} on {spec.name}: {len(runs)} runs x "
+            title=f"{_name(cfg, kind)} on {spec.name}: {len(runs)} runs x "
             f"{cfg.eval_steps} steps; falls {f['falling']:.1f}/run, too near "
             f"{f['too_near_wall']:.1f}/run",
         )
         figures[kind] = str(fig.relative_to(out))
     return figures
+
+
+def _name(cfg: ReproduceCfg, key: str) -> str:
+    """A figure's controller: its label, or "<label> after K DAgger rounds"."""
+    if not key.endswith(_DAGGER):
+        return label(key)
+    n = cfg.dagger_rounds
+    return f"{label(key.removesuffix(_DAGGER))} after {n} DAgger round" + "s" * (n > 1)
 
 
 def _store(
@@ -237,7 +360,7 @@ def _store(
         ids = [m["model_id"] for m in models if m["controller"] == kind]
         record = evaluation_record(
             eval_id=f"{group}-{kind}",
-            model=f"{kind} x{len(runs)} seeds" if ids else EXPERT,
+            model=f"{kind} x{len(ids)} seeds" if ids else EXPERT,
             models=ids,
             controller=kind,
             world=world,
@@ -252,51 +375,26 @@ def _store(
         shutil.copyfile(out / "figures" / f"{kind}.png", folder / FIGURE)
 
 
-def _environment() -> dict[str, Any]:
-    import mujoco
-    import numpy
-    import torch
+def _store_dagger(
+    cfg: ReproduceCfg, last_runs: Runs, group: str, evaluations_dir: Path, worlds_dir: Path
+) -> None:
+    """One evaluation per DAgger kind: its last round's models on every world they drove,
+    with a trajectory figure per world, for the evaluation page."""
+    from rdlnav.evaluation.evaluate import write_evaluation
+    from rdlnav.world import load_world_spec, resolve_world_path
 
-    return {
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-        "cpu_count": os.cpu_count(),
-        "torch": torch.__version__,
-        "mujoco": mujoco.__version__,
-        "numpy": numpy.__version__,
-        "mujoco_gl": os.environ.get("MUJOCO_GL"),
-    }
-
-
-def _results(
-    cfg: ReproduceCfg,
-    by_controller: Runs,
-    data: dict[str, int],
-    models: list[dict[str, Any]],
-    figures: dict[str, str],
-    timings: dict[str, float],
-    group: str,
-) -> dict[str, Any]:
-    """results.json: every run without its path, the table, the claim, how it was made."""
-    table = table_one(by_controller)
-    return {
-        "controllers": {
-            k: {"runs": [_strip(r) for r in runs], **summarize(runs)}
-            for k, runs in by_controller.items()
-        },
-        "paper": PAPER,
-        "table": table,
-        "claim": check_claim(table),
-        "config": asdict(cfg),
-        "data": data,
-        "models": [{k: v for k, v in m.items() if k != "path"} for m in models],
-        "figures": figures,
-        "timings_s": timings,
-        "environment": _environment(),
-        "group": group,
-        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
-    }
-
-
-def _strip(run: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in run.items() if k != "path"}
+    worlds = (cfg.test_world, *cfg.generated_worlds)
+    specs = [load_world_spec(resolve_world_path(w, worlds_dir)) for w in worlds]
+    for key, runs in last_runs.items():
+        record = evaluation_record(
+            eval_id=f"{group}-{key}",
+            model=f"{_name(cfg, key)} x{len(cfg.seeds)} seeds",
+            models=sorted({r["model_id"] for r in runs}),
+            controller=key.removesuffix(_DAGGER),
+            world="+".join(s.name for s in specs),
+            worlds=[s.name for s in specs],
+            group=group,
+            config=EvalConfig(runs=len(runs), steps=cfg.eval_steps, seed=cfg.seeds[0]),
+            runs=runs,
+        )
+        write_evaluation(record, specs, evaluations_dir / record.id)

@@ -1,0 +1,231 @@
+"""The reproduction beyond the paper: a DAgger loop from each of the Table I models of the
+chosen kinds, then every round's model on the Test world and the first and last rounds' models
+on generated worlds.
+
+A loop starts from its seed's Table I model (round 0), drives the Train world with the takeover
+gate, retrains on the demonstrations plus its takeovers, and validates each round on the Train
+world (`rdlnav.learning.dagger`). The Test and generated worlds only measure; nothing here is
+chosen by them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from rdlnav.evaluation.executors import default_workers, run_many
+from rdlnav.evaluation.progress import Tell
+from rdlnav.evaluation.run import RunSpec
+from rdlnav.evaluation.stats import summarize
+from rdlnav.evaluation.table import EXPERT
+
+__all__ = ["GENERATED", "DaggerPlan", "dagger_rounds", "evaluate_rounds", "run_loops"]
+
+Runs = list[dict[str, Any]]
+GENERATED = "generated (pooled)"  # the generated worlds' runs together
+
+
+@dataclass(frozen=True, kw_only=True)
+class DaggerPlan:
+    """What the stage runs: which kinds, how many rounds of how many driven steps, and where
+    each round's model is measured."""
+
+    controllers: tuple[str, ...]
+    rounds: int
+    frames_per_round: int
+    episode_steps: int
+    mode: str
+    val_starts: tuple[int, ...]
+    val_steps: int
+    eval_steps: int
+    epochs: int | None
+    test_world: str  # a world file path
+    test_starts: int  # the last round's start poses per seed on the Test world (as Table I's)
+    other_worlds: tuple[str, ...]  # generated world names, measured at round 0 and the last
+
+
+def _loop(
+    plan: DaggerPlan, model: dict[str, Any], db: str, models_dir: str, worlds_dir: str
+) -> dict[str, Any]:
+    """One loop in a worker process (one torch thread: the pool is the parallelism)."""
+    import torch
+
+    from rdlnav.learning.dagger import DaggerCfg, run_dagger
+
+    torch.set_num_threads(1)
+    cfg = DaggerCfg(
+        controller=model["controller"],
+        rounds=plan.rounds,
+        frames_per_round=plan.frames_per_round,
+        mode=plan.mode,
+        seed=model["seed"],
+        episode_steps=plan.episode_steps,
+        epochs=plan.epochs,
+        val_starts=plan.val_starts,
+        val_steps=plan.val_steps,
+    )
+    rounds = run_dagger(
+        cfg,
+        db=Path(db),
+        models_dir=Path(models_dir),
+        worlds_dir=Path(worlds_dir),
+        base_model=model["model_id"],
+    )
+    return {"controller": model["controller"], "seed": model["seed"], "rounds": rounds}
+
+
+def run_loops(
+    plan: DaggerPlan,
+    models: Sequence[dict[str, Any]],
+    *,
+    db: Path,
+    models_dir: Path,
+    worlds_dir: Path,
+    workers: int | None,
+    tell: Tell,
+) -> list[dict[str, Any]]:
+    """One loop per model of the plan's kinds, in a process pool; in the models' order."""
+    todo = [m for m in models if m["controller"] in plan.controllers]
+    n = workers or default_workers(len(todo))
+    tell.log(f"dagger: {len(todo)} loops of {plan.rounds} rounds x {plan.frames_per_round} steps")
+    args = (str(db), str(models_dir), str(worlds_dir))
+    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(_loop, plan, m, *args) for m in todo]
+        loops = []
+        for m, f in zip(todo, futures, strict=True):
+            loops.append(f.result())
+            last = loops[-1]["rounds"][-1]
+            tell.log(
+                f"dagger: {m['controller']} seed {m['seed']}: "
+                f"+{last['frames_total_added']} frames in {last['round']} rounds"
+            )
+            tell.done("dagger", len(loops), len(todo), "loops")
+    return loops
+
+
+def _round_specs(
+    plan: DaggerPlan, loops: Sequence[dict[str, Any]], seeds: Sequence[int], models_dir: Path
+) -> tuple[list[RunSpec], list[tuple[str, int]]]:
+    """Where each round's model drives, seed s from start pose s as in Table I: rounds 1..K on
+    the Test world (the last round also from Table I's further poses s + j * len(seeds)); round
+    0's and the last round's models, and the expert, on every other world. Beside each spec,
+    its (kind, round); the expert's is (EXPERT, 0)."""
+    specs: list[RunSpec] = []
+    owners: list[tuple[str, int]] = []
+
+    def add(model: str, owner: tuple[str, int], seed: int, places: list[tuple[str, int]]) -> None:
+        for world, start in places:
+            specs.append(
+                RunSpec(
+                    model=model,
+                    world=world,
+                    index=seeds.index(seed),
+                    start=start,
+                    seed=seed,
+                    steps=plan.eval_steps,
+                )
+            )
+            owners.append(owner)
+
+    for loop in loops:
+        s, last = loop["seed"], loop["rounds"][-1]["round"]
+        for row in loop["rounds"]:
+            r = row["round"]
+            places = [(plan.test_world, s)] if r else []
+            if r == last:
+                more = range(1, plan.test_starts)
+                places += [(plan.test_world, s + j * len(seeds)) for j in more]
+            if r in (0, last):
+                places += [(w, s) for w in plan.other_worlds]
+            add(str(models_dir / row["model_id"]), (loop["controller"], r), s, places)
+    for s in seeds:
+        add(EXPERT, (EXPERT, 0), s, [(w, s) for w in plan.other_worlds])
+    return specs, owners
+
+
+def evaluate_rounds(
+    plan: DaggerPlan,
+    loops: Sequence[dict[str, Any]],
+    *,
+    seeds: Sequence[int],
+    models_dir: Path,
+    workers: int | None,
+    tell: Tell,
+) -> dict[tuple[str, int], Runs]:
+    """The runs of the rounds' models, by (kind, round), each with its model's id."""
+    specs, owners = _round_specs(plan, loops, seeds, models_dir)
+    tell.log(f"dagger eval: {len(specs)} runs of {plan.eval_steps} steps")
+    done = [0]
+
+    def on_done(_r: dict[str, Any]) -> None:
+        done[0] += 1
+        tell.done("dagger eval", done[0], len(specs))
+
+    results = run_many(specs, workers=workers, on_done=on_done)
+    out: dict[tuple[str, int], Runs] = {}
+    for spec, owner, r in zip(specs, owners, results, strict=True):
+        model_id = None if spec.model == EXPERT else Path(spec.model).name
+        out.setdefault(owner, []).append(r | {"model_id": model_id})
+    return out
+
+
+def _mean(values: Sequence[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return round(sum(kept) / len(kept), 4) if kept else None
+
+
+def _by_world(runs: Runs, other_worlds: Sequence[str]) -> dict[str, Any]:
+    """A summary per world, and the generated worlds' runs pooled (`GENERATED`)."""
+    by_world: dict[str, Runs] = {}
+    for run in runs:
+        by_world.setdefault(run["world"], []).append(run)
+    out = {w: summarize(rs) for w, rs in by_world.items()}
+    generated = [r for r in runs if r["world"] in other_worlds]
+    if len(other_worlds) > 1 and generated:
+        out[GENERATED] = summarize(generated)
+    return out
+
+
+def dagger_rounds(
+    loops: Sequence[dict[str, Any]],
+    runs: dict[tuple[str, int], Runs],
+    table_runs: dict[str, Runs],
+    other_worlds: Sequence[str],
+) -> list[dict[str, Any]]:
+    """One row per (kind, round) for the report: frames added and takeover share (mean over
+    seeds), the round's models and a summary per world of its runs; then the expert's row.
+    Round 0's Test-world runs are the kind's Table I runs (`table_runs`, by kind)."""
+    rows = []
+    for kind in dict.fromkeys(loop["controller"] for loop in loops):
+        mine = [loop for loop in loops if loop["controller"] == kind]
+        for r in range(len(mine[0]["rounds"])):
+            got = [loop["rounds"][r] for loop in mine]
+            these = (list(table_runs.get(kind, [])) if r == 0 else []) + runs.get((kind, r), [])
+            rows.append(
+                {
+                    "controller": kind,
+                    "round": r,
+                    "frames_added": _mean([g["frames_added"] for g in got]),
+                    "frames_total_added": _mean([g["frames_total_added"] for g in got]),
+                    "takeover_share": _mean([g["takeover_share"] for g in got]),
+                    "models": [g["model_id"] for g in got],
+                    "val": [g["val"] for g in got],
+                    "worlds": _by_world(these, other_worlds),
+                }
+            )
+    expert = list(table_runs.get(EXPERT, [])) + runs.get((EXPERT, 0), [])
+    if expert:
+        rows.append(
+            {
+                "controller": EXPERT,
+                "round": None,
+                "frames_added": None,
+                "takeover_share": None,
+                "worlds": _by_world(expert, other_worlds),
+            }
+        )
+    return rows
