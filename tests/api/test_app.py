@@ -42,6 +42,7 @@ API = {
     ("get", "/api/training/defaults"),
     ("get", "/api/training/check"),
     ("get", "/api/collect/defaults"),
+    ("get", "/api/dagger/defaults"),
     ("get", "/api/drive/showcase"),
     ("post", "/api/world"),
     ("get", "/api/worlds"),
