@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
+from sqlalchemy import Engine
+
 from rdlnav.control import TakeoverCfg
 from rdlnav.data import Recorder, make_engine
 from rdlnav.learning.config import TrainCfg
@@ -98,62 +100,94 @@ def run_dagger(
     _check(cfg)
     say = log or (lambda _m: None)
     engine = make_engine(db)
-    world = load_world(cfg.world, worlds_dir=worlds_dir)
-    demo_ids = select_episode_ids(engine, parse_selector(demos))
-    if not demo_ids:
-        from rdlnav.learning.guardrails import NoEpisodes
-
-        raise NoEpisodes(demos)
-    t0 = time.perf_counter()
-    record = _start_model(cfg, engine, models_dir, base_model, demos, say)
-    train_cfg = _retrain_cfg(cfg, record)
-    rounds = [_round_zero(cfg, world, record, time.perf_counter() - t0, should_stop)]
-    _emit(rounds[-1], say, on_round)
-    recorded: list[int] = []
-    frames_added = 0
     try:
-        for r in range(1, cfg.rounds + 1):
-            t0 = time.perf_counter()
-            say(f"round {r}: {record.id} drives {cfg.frames_per_round} steps ({cfg.mode})")
-            drive = drive_watched(
-                world,
-                lambda rec=record: _controller(rec),
-                recorder=Recorder(engine),
-                steps=cfg.frames_per_round,
-                episode_steps=cfg.episode_steps,
-                starts=cfg.starts(r),
-                mode=cfg.mode,
-                model_name=f"model:{record.id}",
-                run_tag=cfg.run_tag,
-                takeover=cfg.takeover,
-                should_stop=should_stop,
-            )
-            recorded += drive.episode_ids
-            frames_added += drive.frames
-            episodes = EpisodeSelector(ids=_ranges(demo_ids + recorded)).as_text()
-            say(f"round {r}: {drive.frames} frames added; retraining on {episodes}")
-            from rdlnav.learning.training import train
+        world = load_world(cfg.world, worlds_dir=worlds_dir)
+        demo_ids = select_episode_ids(engine, parse_selector(demos))
+        if not demo_ids:
+            from rdlnav.learning.guardrails import NoEpisodes
 
-            record = train(
-                replace(train_cfg, episodes=episodes),
-                engine=engine,
-                models_dir=models_dir,
-                should_stop=should_stop,
-            )
-            row = _row(cfg, r, record, drive, frames_added)
-            row["val"] = validate(
-                world,
-                lambda rec=record: _controller(rec),
-                starts=list(cfg.val_starts),
-                steps=cfg.val_steps,
-                should_stop=should_stop,
-            )
-            row["wall_s"] = round(time.perf_counter() - t0, 1)
+            raise NoEpisodes(demos)
+        t0 = time.perf_counter()
+        record = _start_model(cfg, engine, models_dir, base_model, demos, say)
+        loop = _Loop(
+            cfg=cfg,
+            world=world,
+            engine=engine,
+            models_dir=models_dir,
+            demo_ids=demo_ids,
+            train_cfg=_retrain_cfg(cfg, record),
+            should_stop=should_stop,
+            say=say,
+        )
+        rounds = [_round_zero(loop, record, time.perf_counter() - t0)]
+        _emit(rounds[-1], say, on_round)
+        for r in range(1, cfg.rounds + 1):
+            record, row = loop.round(r, record)
             rounds.append(row)
             _emit(row, say, on_round)
     finally:
         engine.dispose()
     return rounds
+
+
+@dataclass(kw_only=True)
+class _Loop:
+    """What the rounds of one loop share, and what they have recorded so far."""
+
+    cfg: DaggerCfg
+    world: Any
+    engine: Engine
+    models_dir: Path
+    demo_ids: list[int]
+    train_cfg: TrainCfg
+    should_stop: StopCheck
+    say: Log
+    recorded: list[int] = field(default_factory=list)
+    frames_added: int = 0
+
+    def round(self, r: int, record: ModelRecord) -> tuple[ModelRecord, dict[str, Any]]:
+        """Round r from the model `record`: drive watched, retrain, validate; the new model
+        and the round's row."""
+        from rdlnav.learning.training import train
+
+        cfg, t0 = self.cfg, time.perf_counter()
+        self.say(f"round {r}: {record.id} drives {cfg.frames_per_round} steps ({cfg.mode})")
+        drive = drive_watched(
+            self.world,
+            lambda: _controller(record),
+            recorder=Recorder(self.engine),
+            steps=cfg.frames_per_round,
+            episode_steps=cfg.episode_steps,
+            starts=cfg.starts(r),
+            mode=cfg.mode,
+            model_name=f"model:{record.id}",
+            run_tag=cfg.run_tag,
+            takeover=cfg.takeover,
+            should_stop=self.should_stop,
+        )
+        self.recorded += drive.episode_ids
+        self.frames_added += drive.frames
+        episodes = EpisodeSelector(ids=_ranges(self.demo_ids + self.recorded)).as_text()
+        self.say(f"round {r}: {drive.frames} frames added; retraining on {episodes}")
+        new = train(
+            replace(self.train_cfg, episodes=episodes),
+            engine=self.engine,
+            models_dir=self.models_dir,
+            should_stop=self.should_stop,
+        )
+        row = _row(cfg, r, new, drive, self.frames_added) | {"val": self.validate(new)}
+        row["wall_s"] = round(time.perf_counter() - t0, 1)
+        return new, row
+
+    def validate(self, record: ModelRecord) -> dict[str, Any]:
+        """The model alone, without the gate, from the validation start poses."""
+        return validate(
+            self.world,
+            lambda: _controller(record),
+            starts=list(self.cfg.val_starts),
+            steps=self.cfg.val_steps,
+            should_stop=self.should_stop,
+        )
 
 
 def _check(cfg: DaggerCfg) -> None:
@@ -165,6 +199,7 @@ def _check(cfg: DaggerCfg) -> None:
 
 
 def _controller(record: ModelRecord) -> Any:
+    """A fresh driver for the model (its memory empty)."""
     from rdlnav.learning.controller import LearnedController
 
     return LearnedController(record)
@@ -201,9 +236,8 @@ def _retrain_cfg(cfg: DaggerCfg, record: ModelRecord) -> TrainCfg:
     return TrainCfg.from_params(params)
 
 
-def _round_zero(
-    cfg: DaggerCfg, world: Any, record: ModelRecord, wall_s: float, should_stop: StopCheck
-) -> dict[str, Any]:
+def _round_zero(loop: _Loop, record: ModelRecord, wall_s: float) -> dict[str, Any]:
+    """Round 0's row: the starting model, validated as every round's is."""
     t0 = time.perf_counter()
     row = {
         "round": 0,
@@ -217,19 +251,14 @@ def _round_zero(
         "takeover_share": None,
         "reasons": {},
         "val_mse": record.metrics.get("val_mse"),
+        "val": loop.validate(record),
     }
-    row["val"] = validate(
-        world,
-        lambda: _controller(record),
-        starts=list(cfg.val_starts),
-        steps=cfg.val_steps,
-        should_stop=should_stop,
-    )
     row["wall_s"] = round(wall_s + time.perf_counter() - t0, 1)
     return row
 
 
 def _row(cfg: DaggerCfg, r: int, record: ModelRecord, drive: Any, total: int) -> dict:
+    """Round r's row, less its validation and time: what its drive added, its model."""
     share = drive.expert_steps / drive.steps if drive.steps else 0.0
     return {
         "round": r,
@@ -247,6 +276,7 @@ def _row(cfg: DaggerCfg, r: int, record: ModelRecord, drive: Any, total: int) ->
 
 
 def _emit(row: dict[str, Any], say: Log, on_round: OnRound | None) -> None:
+    """Log a finished round's line and hand its row to `on_round`."""
     say(summary_line(row))
     if on_round is not None:
         on_round(row)
