@@ -103,8 +103,10 @@ class RDLCfg:
     standardize_inputs: bool = True
     # Training only: the share of windows in which the command-history inputs (previous
     # command, sum of the last five) are blanked to "no history", so that the Elman layer
-    # cannot lean on copying its previous command where the frame is ambiguous.
-    history_dropout: float = 0.0
+    # learns turns from the frame instead of copying its previous command. On the Train
+    # world's closed-loop runs, 0.5 cut the steps too far from the wall from 409 to 135 a run
+    # (5 seeds), falls 2.6 and 2.8, too near 0 and 0.2 (docs/notes/rdl-straying.md).
+    history_dropout: float = 0.5
 
 
 class ElmanRDL(nn.Module):
