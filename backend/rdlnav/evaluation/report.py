@@ -19,6 +19,7 @@ from rdlnav.evaluation.findings import findings
 from rdlnav.evaluation.pits import falls_by_pit, outer_pits, pits_met
 from rdlnav.evaluation.stats import percent
 from rdlnav.evaluation.table import PAPER, RIVALS, check_claim, label, markdown_table, table_one
+from rdlnav.evaluation.targets import dagger_targets, targets_section
 from rdlnav.evaluation.worlds import split_by_world, tables_by_world
 from rdlnav.evaluation.worlds_report import dagger_section, worlds_section
 from rdlnav.learning.kinds import METHOD, PAPER_KINDS
@@ -48,6 +49,7 @@ def render_report(doc: Mapping[str, Any], spec: WorldSpec) -> str:
         lines += worlds_section(worlds, test_world=spec.name)
     if doc.get("dagger"):
         lines += dagger_section(doc["dagger"])
+        lines += targets_section(dagger_targets(doc))
     lines += _runs(every, spec.name, several=len(worlds) > 2)
     lines += _figures(doc["figures"])
     lines += _data(doc)

@@ -97,6 +97,11 @@ def _summary_cell(summary: Mapping[str, Any] | None, key: str) -> str:
     return mean_cell(summary["mean"]["failures"][key], summary["std"]["failures"][key], ci)
 
 
+def _or_dash(value: float | None) -> str:
+    """A count as a whole number (a mean over seeds rounded), "–" for none (the expert's)."""
+    return "–" if value is None else f"{value:.0f}"
+
+
 def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
     """## Beyond the paper: DAgger rounds, their data and their failures on each world.
 
@@ -121,7 +126,7 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
     for r in rounds:
         cells = [_summary_cell(r["worlds"].get(w), k) for w in worlds for k in PAPER_ROWS]
         lines.append(
-            f"| {label(r['controller'])} | {r['round']} | {r['frames_added']} "
+            f"| {label(r['controller'])} | {_or_dash(r['round'])} | {_or_dash(r['frames_added'])} "
             f"| {percent(r.get('takeover_share'))} | " + " | ".join(cells) + " |"
         )
     return lines
