@@ -5,6 +5,11 @@ error on the Train world's validation episodes is shipped (never chosen by Test-
 numbers), with the autoencoder it was trained on. Each gets a model card: its data, seed and
 recipe, and its evaluation on the Test world beside the 5-seed mean.
 
+Where the reproduction ran DAgger loops for the paper's method, its shipped model is instead
+the last round's model of the loop whose last round drove best on the Train world's validation
+runs (fewest falls, then fewest steps too far, then the lower seed), with a card that gives the
+rounds, the frames they added, and its runs on the Test and generated worlds.
+
     .venv/bin/python scripts/ship_models.py reproduce/FOLDER [--out models/shipped]
 """
 
@@ -16,7 +21,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from rdlnav.learning.kinds import KINDS, PAPER_KINDS
+from rdlnav.learning.kinds import KINDS, METHOD, PAPER_KINDS
 from rdlnav.learning.registry import load_record
 
 ROWS = {
@@ -67,6 +72,54 @@ def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _best_loop(doc: dict[str, Any]) -> dict[str, Any] | None:
+    """The method's DAgger loop whose last round validated best on the Train world."""
+    loops = [lp for lp in doc.get("dagger_loops", []) if lp["controller"] == METHOD]
+    if not loops:
+        return None
+
+    def score(lp: dict[str, Any]) -> tuple[int, int, int]:
+        val = lp["rounds"][-1]["val"]
+        return (val["falling"], val["too_far_wall"], lp["seed"])
+
+    return min(loops, key=score)
+
+
+def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
+    """The card of a DAgger model: how it was made, its rounds, and its runs."""
+    last = loop["rounds"][-1]
+    seed, model_id = loop["seed"], last["model_id"]
+    runs = doc["dagger_runs"][f"{METHOD}@{last['round']}"]
+    cfg, data = doc["config"], doc["data"]
+    lines = [
+        f"# {KINDS[METHOD].label} ({METHOD}) after {last['round']} DAgger rounds, seed {seed}",
+        "",
+        f"Made by a full `rdlnav reproduce`: the seed-{seed} {KINDS[METHOD].label} trained on "
+        f"{data['demo_frames']} noisy-expert frames of the {cfg['train_world']} world, then "
+        f"{last['round']} round{'s' * (last['round'] > 1)} of gated DAgger there: the model drives "
+        f"{cfg['dagger_frames_per_round']} steps a round, the expert takes over where it is about "
+        "to fail, each takeover becomes an intervention episode, and the model is trained again "
+        "on the demonstrations and every takeover so far. Shipped by `scripts/ship_models.py`: "
+        "of the 5 seeds' loops, the one whose last round drove best on the Train world's "
+        "validation runs (never chosen by Test numbers).",
+        "",
+        "| round | frames added | takeover share | Train-world validation: falls, too far |",
+        "|---|---|---|---|",
+    ]
+    for r in loop["rounds"]:
+        share = "–" if r["takeover_share"] is None else f"{100 * r['takeover_share']:.0f}%"
+        v = r["val"]
+        val = f"{v['falling']} falls, {v['too_far_wall']} steps"
+        lines.append(f"| {r['round']} | {r['frames_added']} | {share} | {val} |")
+    lines += ["", "Its runs after the last round (control steps, failures per run):", ""]
+    lines += ["| world | start | steps | " + " | ".join(ROWS.values()) + " |"]
+    lines += ["|---|---|---|" + "---|" * len(ROWS)]
+    for run in (r for r in runs if r["model_id"] == model_id):
+        counts = " | ".join(str(run["failures"][k]) for k in ROWS)
+        lines.append(f"| {run['world']} | {run['start']} | {run['steps']} | {counts} |")
+    return "\n".join(lines) + "\n"
+
+
 def _ship(src: Path, out: Path, card: str | None) -> None:
     target = out / src.name
     if target.exists():
@@ -88,7 +141,12 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     for kind in PAPER_KINDS:
         chosen = _choose(doc, kind)
-        _ship(models / chosen["model_id"], args.out, _card(doc, chosen))
+        loop = _best_loop(doc) if kind == METHOD else None
+        if loop is not None:
+            chosen = {"model_id": loop["rounds"][-1]["model_id"], "seed": loop["seed"]}
+            _ship(models / chosen["model_id"], args.out, _dagger_card(doc, loop))
+        else:
+            _ship(models / chosen["model_id"], args.out, _card(doc, chosen))
         ae = load_record(chosen["model_id"], models).autoencoder_id
         if ae:
             _ship(models / ae, args.out, None)
