@@ -39,6 +39,7 @@ __all__ = [
     "StatePublic",
     "Tag",
     "Tags",
+    "WorldChoice",
     "WorldGeometry",
     "WorldRequest",
 ]
@@ -61,7 +62,9 @@ Tags = Annotated[list[Tag], Field(max_length=MAX_TAGS)]
 class DriveRequest(_In):
     driver: str = Field(description='"keyboard", "expert", "random" or "model:ID"', max_length=200)
     world: str | None = Field(
-        default=None, max_length=200, description="a world of worlds/ to load first, in one step"
+        default=None,
+        max_length=200,
+        description="a world of worlds/ or gen:N to load first, in one step",
     )
 
 
@@ -151,6 +154,16 @@ class StatePublic(BaseModel):
     error: str | None = Field(
         default=None, description="what went wrong last, e.g. a recording the disk refused"
     )
+
+
+class WorldChoice(BaseModel):
+    """A world the pages offer to choose."""
+
+    name: str = Field(description="what to ask for: train, test, gen:101")
+    world: str = Field(description="the name its state, episodes and runs carry: gen-101")
+    generated: bool = Field(description="made from a seed by rdlnav.world.generate")
+    starts: int = Field(description="its start poses, numbered from 0")
+    description: str
 
 
 class WorldGeometry(BaseModel):

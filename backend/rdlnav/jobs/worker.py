@@ -130,7 +130,7 @@ def _eval_progress(run: dict[str, Any], runs: int) -> dict[str, Any]:
         "runs": runs,
         "failures": f,
         "distance_m": run["distance_m"],
-        "log": f"run {run['run'] + 1}/{runs} (start {run['start']}): falls "
+        "log": f"run {run['run'] + 1}/{runs} ({run.get('world')}, start {run['start']}): falls "
         f"{f['falling']}, lost {f['lost_trajectory']}, too near {f['too_near_wall']}, "
         f"{run['distance_m']:.0f} m",
     }
@@ -147,26 +147,31 @@ def _one_thread() -> None:
 def _run_eval(
     params: dict[str, Any], report: _Reporter, engine: Engine, models_dir: Path
 ) -> JobOutcome:
-    """An evaluation job: the protocol on one world, reported run by run."""
+    """An evaluation job: the protocol on one world or several, reported run by run."""
     from rdlnav.evaluation import evaluate
     from rdlnav.learning import Cancelled
     from rdlnav.settings import get_settings
 
     _one_thread()
-    runs = int(params.get("runs", 5))
+    names = params.get("worlds") or [params["world"]]
+    worlds = params.get("world_paths") or [params.get("world_path") or params["world"]]
+    starts = params.get("starts")
+    runs = len(starts) if starts else int(params.get("runs", 5))
+    total = runs * len(worlds)
 
     def on_run(run: dict[str, Any]) -> None:
-        report(_eval_progress(run, runs))
+        report(_eval_progress(run, total))
         if report.should_stop():
             raise Cancelled
 
-    report({"phase": "eval", "log": f"evaluating {params['model']} on {params['world']}"})
+    report({"phase": "eval", "log": f"evaluating {params['model']} on {', '.join(names)}"})
     record = evaluate(
         params["model"],
-        params.get("world_path") or params["world"],
+        worlds,
         models_dir=models_dir,
         worlds_dir=get_settings().worlds_dir,
         runs=runs,
+        starts=starts,
         steps=int(params.get("steps", 1800)),
         seed=int(params.get("seed", 0)),
         mode=params.get("mode"),

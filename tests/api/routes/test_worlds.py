@@ -1,4 +1,5 @@
-"""Worlds over HTTP: the list, geometry, and switching refuses names that are not world files."""
+"""Worlds over HTTP: the list and the choices, geometry, and switching, which takes worlds of
+worlds/ and generated worlds and refuses any other name."""
 
 from __future__ import annotations
 
@@ -14,7 +15,40 @@ def test_worlds_and_geometry(client: TestClient) -> None:
     assert client.get("/api/worlds/nowhere/geometry").status_code == 404
 
 
-def test_switching_to_a_path_is_refused(client: TestClient) -> None:
+def test_the_choices_offer_the_generated_evaluation_worlds(client: TestClient) -> None:
+    choices = {c["name"]: c for c in client.get("/api/worlds/choices").json()}
+    assert {"train", "test", "gen:101", "gen:102", "gen:103"} <= set(choices)
+    assert not choices["test"]["generated"] and choices["test"]["world"] == "test"
+    assert choices["gen:102"] | {"description": ""} == {
+        "name": "gen:102",
+        "world": "gen-102",
+        "generated": True,
+        "starts": 7,
+        "description": "",
+    }
+
+
+def test_a_generated_worlds_geometry_by_either_name(client: TestClient) -> None:
+    g = client.get("/api/worlds/gen:101/geometry").json()
+    assert len(g["route"]) > 3 and len(g["pits"]) == 13
+    assert client.get("/api/worlds/gen-101/geometry").json() == g  # its episodes' name
+    r = client.get("/api/worlds/gen:abc/geometry")
+    assert r.status_code == 404 and "'gen:abc'" in r.json()["detail"]
+
+
+def test_switching_to_a_path_or_a_bad_generated_name_is_refused(client: TestClient) -> None:
     r = client.post("/api/world", json={"world": "../../etc/passwd"})
-    assert r.status_code == 404 and "no world named" in r.json()["detail"]
+    assert r.status_code == 422 and "no world named '../../etc/passwd'" in r.json()["detail"]
+    r = client.post("/api/world", json={"world": "gen:-4"})
+    assert r.status_code == 422 and "'gen:-4'" in r.json()["detail"]
+    r = client.post("/api/drive", json={"driver": "expert", "world": "gen:x"})
+    assert r.status_code == 422 and "'gen:x'" in r.json()["detail"]
     assert client.get("/api/state").json()["world"] == "tiny"
+
+
+def test_the_live_robot_drives_in_a_generated_world(client: TestClient) -> None:
+    r = client.post("/api/drive", json={"driver": "expert", "world": "gen:103"})
+    assert r.status_code == 200, r.text
+    state = client.get("/api/state").json()
+    assert state["world"] == "gen-103" and state["driver"] == "expert" and state["driving"]
+    assert client.post("/api/world", json={"world": "gen:101"}).json()["world"] == "gen-101"

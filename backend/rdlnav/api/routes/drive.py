@@ -8,6 +8,7 @@ from pydantic import BaseModel, Field
 
 from rdlnav.api.commands import run_command
 from rdlnav.api.deps import LiveDep, ModelsDirDep
+from rdlnav.api.routes.worlds import world_ref
 from rdlnav.api.schemas import (
     ControlRequest,
     DriveRequest,
@@ -22,7 +23,6 @@ from rdlnav.learning.drivers import DriverError, parse_driver
 from rdlnav.learning.kinds import KINDS, METHOD
 from rdlnav.live import LiveSession
 from rdlnav.live import commands as cmd
-from rdlnav.world import list_worlds
 
 __all__ = ["router"]
 
@@ -63,18 +63,17 @@ async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
         driver = parse_driver(body.driver)
     except DriverError as e:
         raise HTTPException(422, f"driver: {e}") from None
-    _check_world(body.world, live)
-    await run_command(live, cmd.SetDriver(driver=driver, world=body.world), timeout=120)
+    world = _checked_world(body.world, live)
+    await run_command(live, cmd.SetDriver(driver=driver, world=world), timeout=120)
     return StatePublic.model_validate(live.state)
 
 
-def _check_world(name: str | None, live: LiveSession) -> None:
-    """A 422 unless `name` is None, the served world or a world of worlds/."""
+def _checked_world(name: str | None, live: LiveSession) -> str | None:
+    """The world to load first: None, the served world, a world of worlds/ or gen:N; else 422."""
     served = live.world.spec.name if live.world is not None else None
-    if name is not None and name != served and name not in list_worlds():
-        raise HTTPException(
-            422, f"world: no world named {name!r} in worlds/; known: {list_worlds()}"
-        )
+    if name is None or name == served:
+        return name
+    return world_ref(name)
 
 
 @router.post("/control")

@@ -9,6 +9,7 @@ from fastapi import APIRouter, HTTPException, Request
 
 from rdlnav.api.commands import run_command
 from rdlnav.api.deps import DbDep, EngineDep, RowId, Text, get_episode
+from rdlnav.api.routes.worlds import world_ref
 from rdlnav.api.schemas import (
     BulkDone,
     BulkRequest,
@@ -115,7 +116,9 @@ async def replay(episode_id: RowId, db: DbDep, request: Request) -> ReplayStarte
     ep = get_episode(db, episode_id)
     qpos = episode_qpos(session=db, episode_id=episode_id)
     live = request.app.state.live
-    await run_command(live, Replay(episode_id=episode_id, world=ep.world, qpos=qpos))
+    served = live.world.spec.name if live.world is not None else None
+    world = ep.world if ep.world == served else world_ref(ep.world, status=404)
+    await run_command(live, Replay(episode_id=episode_id, world=world, qpos=qpos))
     return ReplayStarted(
         episode_id=episode_id, frames=len(qpos), seconds=len(qpos) * ep.control_period_s
     )

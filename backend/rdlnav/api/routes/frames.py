@@ -11,13 +11,14 @@ import numpy as np
 from fastapi import APIRouter, HTTPException, Response
 
 from rdlnav.api.deps import DbDep, FrameIndex, ModelsDirDep, RowId, get_episode
+from rdlnav.api.routes.worlds import world_ref
 from rdlnav.api.schemas import ExpertTrack, GridPreview
 from rdlnav.control import TrackPoint
 from rdlnav.control import expert_track as expert_commands
 from rdlnav.data import queries
 from rdlnav.learning.previews import latest_autoencoder
 from rdlnav.live.snapshots import depth_colormap
-from rdlnav.world import BuiltWorld, list_worlds, load_world
+from rdlnav.world import BuiltWorld, load_world
 
 __all__ = ["router"]
 
@@ -76,9 +77,8 @@ def frame_grid(
 
 @lru_cache(maxsize=4)
 def _world(name: str) -> BuiltWorld:
-    if name not in list_worlds():
-        raise HTTPException(404, f"world {name!r} is not a world file in worlds/")
-    return load_world(name)
+    """The world an episode was recorded on: a world of worlds/ or a generated one."""
+    return load_world(world_ref(name, status=404))
 
 
 @router.get("/{episode_id}/expert")

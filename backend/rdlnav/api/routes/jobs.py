@@ -27,10 +27,12 @@ from rdlnav.api.deps import (
     RowIdQuery,
     Text,
 )
+from rdlnav.api.routes.worlds import world_ref
 from rdlnav.api.schemas import DataCheck, Tag
 from rdlnav.control import OutputMode
 from rdlnav.data import JOB_ACTIVE, Job, JobPublic, queries
 from rdlnav.evaluation import resolve_model
+from rdlnav.evaluation.evaluate import MAX_STARTS, MAX_WORLDS
 from rdlnav.jobs.collect import CollectCfg, Label
 from rdlnav.learning import ModelError, load_record, parse_selector
 from rdlnav.learning.config import TrainCfg
@@ -40,7 +42,6 @@ from rdlnav.learning.dataset import SelectorError
 from rdlnav.learning.kinds import ControllerKind
 from rdlnav.learning.training import check_training_data
 from rdlnav.live import LiveSession
-from rdlnav.world import list_worlds
 
 __all__ = ["router"]
 
@@ -49,6 +50,9 @@ _DEFAULTS = TrainCfg()
 _COLLECT = CollectCfg()
 _DAGGER = DaggerCfg(controller=_DEFAULTS.controller)
 _MAX_FRAMES = 200_000  # a collect job's frames: about an hour of simulation at full speed
+# A world of worlds/ (train, test) or a generated one (gen:101); never a path.
+WorldName = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")]
+StartPose = Annotated[int, Field(ge=0, le=10_000)]
 
 
 class TrainRequest(Body):
@@ -68,11 +72,23 @@ class TrainRequest(Body):
 
 
 class EvalRequest(Body):
-    """An evaluation job: the paper's protocol on one world (see `rdlnav eval`)."""
+    """An evaluation job: the paper's protocol on one world or several (see `rdlnav eval`)."""
 
     kind: Literal["eval"]
     model: str = Field(min_length=1, max_length=200, description="expert or a model id")
-    world: str = Field(default="test", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    world: WorldName = "test"
+    worlds: list[WorldName] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_WORLDS,
+        description="several worlds, the runs on each (replaces world)",
+    )
+    starts: list[StartPose] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_STARTS,
+        description="start poses: one run from each on every world (replaces runs)",
+    )
     runs: int = Field(default=5, ge=1, le=50)
     steps: int = Field(default=1800, ge=1, le=50_000)
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
@@ -86,9 +102,7 @@ class CollectRequest(Body):
     kind: Literal["collect"]
     frames: int = Field(default=_COLLECT.frames, ge=1, le=_MAX_FRAMES)
     noise: float = Field(default=_COLLECT.noise, ge=0.0, le=1.0, allow_inf_nan=False)
-    world: str = Field(
-        default=_COLLECT.world, min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
-    )
+    world: WorldName = _COLLECT.world
     tag: Tag | None = _COLLECT.tag
     label: Label = _COLLECT.label
     episode_frames: int | None = Field(default=_COLLECT.episode_frames, ge=1, le=_MAX_FRAMES)
@@ -106,9 +120,7 @@ class DaggerRequest(Body):
     frames_per_round: int = Field(default=_DAGGER.frames_per_round, ge=1, le=_MAX_FRAMES)
     mode: DaggerMode = _DAGGER.mode
     seed: int = Field(default=_DAGGER.seed, ge=0, le=2**31 - 1)
-    world: str = Field(
-        default=_DAGGER.world, min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
-    )
+    world: WorldName = _DAGGER.world
     episode_steps: int = Field(default=_DAGGER.episode_steps, ge=1, le=_MAX_FRAMES)
     epochs: int | None = Field(default=None, ge=1, le=100_000)
     val_steps: int = Field(default=_DAGGER.val_steps, ge=1, le=50_000)
@@ -199,13 +211,12 @@ def create_job(
 
 
 def _world_path(name: str, live: LiveSession) -> str:
-    """The world file a job runs on: the served world's, or a world of worlds/; else a 422."""
+    """The world file a job runs on: the served world's, a world of worlds/ or gen:N; else a
+    422 naming it."""
     served = live.world  # the served world counts even outside worlds/
     if served is not None and served.spec.name == name and served.path:
         return str(served.path)
-    if name in list_worlds():
-        return name
-    raise HTTPException(422, f"world: no world named {name!r}; known: {list_worlds()}")
+    return world_ref(name)
 
 
 def _dagger_params(body: DaggerRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
@@ -233,15 +244,19 @@ def dagger_defaults() -> dict[str, Any]:
 
 
 def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
-    """An evaluation job's parameters, with the world file it runs on; 422 names a bad field."""
-    world = _world_path(body.world, live)
+    """An evaluation job's parameters, with the world files it runs on (`world_paths`, one for
+    each of `worlds`, else for `world`); 422 names a bad field."""
+    names = body.worlds or [body.world]
+    if len(set(names)) < len(names):
+        raise HTTPException(422, f"worlds: a world is named twice: {', '.join(names)}")
+    paths = [_world_path(name, live) for name in names]
     try:
         if body.model != "expert":
             load_record(body.model, models_dir, allow_paths=False)  # an id of models_dir only
         resolve_model(body.model, models_dir)
     except ModelError as e:
         raise HTTPException(422, f"model: {e}") from None
-    return body.model_dump() | {"world_path": world}
+    return body.model_dump() | {"world_paths": paths}
 
 
 @router.get("/jobs")

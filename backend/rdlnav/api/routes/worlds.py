@@ -1,18 +1,65 @@
-"""Worlds: the world files there are, their geometry, and switching the live world."""
+"""Worlds: the worlds there are to choose, their geometry, and switching the live world."""
 
 from __future__ import annotations
+
+import re
+from functools import lru_cache
 
 from fastapi import APIRouter, HTTPException
 
 from rdlnav.api.commands import run_command
 from rdlnav.api.deps import LiveDep
-from rdlnav.api.schemas import StatePublic, WorldGeometry, WorldRequest
+from rdlnav.api.schemas import StatePublic, WorldChoice, WorldGeometry, WorldRequest
+from rdlnav.evaluation.reproduce import FULL
 from rdlnav.live import commands as cmd
-from rdlnav.world import list_worlds, load_world
+from rdlnav.settings import get_settings
+from rdlnav.world import (
+    GENERATED_PREFIX,
+    WorldFileError,
+    generated_seed,
+    list_worlds,
+    load_world,
+    load_world_spec,
+    resolve_world_path,
+)
 
-__all__ = ["router"]
+__all__ = ["router", "world_ref"]
 
 router = APIRouter(prefix="/api")
+OFFERED_GENERATED = FULL.generated_worlds  # the evaluation's generated worlds, tuned on by none
+_RECORDED = re.compile(r"gen-([0-9]{1,10})")  # the name a generated world's runs carry
+
+
+def world_ref(name: str, status: int = 422) -> str:
+    """The name to load the world `name` names: a world of worlds/, `gen:N`, or `gen-N` (the
+    name generated world N's episodes carry); else an HTTP error naming it and the choices."""
+    if name in list_worlds():
+        return name
+    if (m := _RECORDED.fullmatch(name)) is not None:
+        name = f"{GENERATED_PREFIX}{m.group(1)}"
+    try:
+        if generated_seed(name) is not None:
+            return name
+    except WorldFileError as e:
+        raise HTTPException(status, str(e)) from None
+    raise HTTPException(
+        status,
+        f"world: no world named {name!r}; known: {list_worlds()}, or {GENERATED_PREFIX}N "
+        f"for generated world N (for example {OFFERED_GENERATED[0]})",
+    )
+
+
+@lru_cache(maxsize=32)
+def _choice(name: str) -> WorldChoice:
+    """A world as the pages offer it (a generated world is made once per process)."""
+    spec = load_world_spec(resolve_world_path(name, get_settings().worlds_dir))
+    return WorldChoice(
+        name=name,
+        world=spec.name,
+        generated=generated_seed(name) is not None,
+        starts=len(spec.starts),
+        description=spec.description,
+    )
 
 
 @router.get("/worlds")
@@ -21,23 +68,24 @@ def worlds() -> list[str]:
     return list_worlds()
 
 
+@router.get("/worlds/choices")
+def world_choices() -> list[WorldChoice]:
+    """The worlds the pages offer: those of worlds/, then the evaluation's generated worlds."""
+    return [_choice(name) for name in (*list_worlds(), *OFFERED_GENERATED)]
+
+
 @router.post("/world")
 async def switch_world(body: WorldRequest, live: LiveDep) -> StatePublic:
-    """Load another world into the live simulation."""
-    if body.world not in list_worlds():
-        raise HTTPException(
-            404, f"world: no world named {body.world!r} in worlds/; known: {list_worlds()}"
-        )
-    await run_command(live, cmd.SwitchWorld(world=body.world), timeout=120)
+    """Load another world into the live simulation: a world of worlds/ or `gen:N`."""
+    name = world_ref(body.world)
+    await run_command(live, cmd.SwitchWorld(world=name), timeout=120)
     return StatePublic.model_validate(live.state)
 
 
 @router.get("/worlds/{name}/geometry")
 def world_geometry(name: str) -> WorldGeometry:
     """Route, pits, holes and extent of a world, for top-down maps."""
-    if name not in list_worlds():
-        raise HTTPException(404, f"world {name!r} is not a world file in worlds/")
-    world = load_world(name)
+    world = load_world(world_ref(name, status=404))
     t = world.spec.terrain
     return WorldGeometry(
         route=world.route.vertices.round(3).tolist(),
