@@ -72,6 +72,13 @@ def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+_MODES = {
+    "all": "plain DAgger: the model drives every step and the expert labels every frame",
+    "gated": "gated: the expert takes over where the model is about to fail, and each takeover "
+    "becomes an intervention episode",
+}
+
+
 def _best_loop(doc: dict[str, Any]) -> dict[str, Any] | None:
     """The method's DAgger loop whose last round validated best on the Train world."""
     loops = [lp for lp in doc.get("dagger_loops", []) if lp["controller"] == METHOD]
@@ -92,14 +99,14 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
     runs = doc["dagger_runs"][f"{METHOD}@{last['round']}"]
     cfg, data = doc["config"], doc["data"]
     lines = [
-        f"# {KINDS[METHOD].label} ({METHOD}) after {last['round']} DAgger rounds, seed {seed}",
+        f"# {KINDS[METHOD].label} ({METHOD}) after DAgger (round {last['round']}), seed {seed}",
         "",
         f"Made by a full `rdlnav reproduce`: the seed-{seed} {KINDS[METHOD].label} trained on "
         f"{data['demo_frames']} noisy-expert frames of the {cfg['train_world']} world, then "
-        f"{last['round']} round{'s' * (last['round'] > 1)} of gated DAgger there: the model drives "
-        f"{cfg['dagger_frames_per_round']} steps a round, the expert takes over where it is about "
-        "to fail, each takeover becomes an intervention episode, and the model is trained again "
-        "on the demonstrations and every takeover so far. Shipped by `scripts/ship_models.py`: "
+        f"{last['round']} round{'s' * (last['round'] > 1)} of DAgger there "
+        f"({_MODES[cfg['dagger_mode']]}; {cfg['dagger_frames_per_round']} driven steps a round), "
+        "each round trained again on the demonstrations and every frame the rounds added. "
+        "Shipped by `scripts/ship_models.py`: "
         "of the 5 seeds' loops, the one whose last round drove best on the Train world's "
         "validation runs (never chosen by Test numbers).",
         "",

@@ -58,7 +58,7 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert "RDL without autoencoder" in report and "**What the autoencoder does.**" in report
 
     # Beyond the paper: one DAgger round from each RDL seed's model, measured on the Test and
-    # the generated world; its takeovers are intervention episodes in the reproduction's data.
+    # the generated world.
     (loop0, loop1) = doc["dagger_loops"]
     assert [r["round"] for r in loop0["rounds"]] == [0, 1]
     assert loop0["rounds"][0]["model_id"] == doc["controllers"]["rdl"]["runs"][0]["model_id"]

@@ -75,7 +75,10 @@ class ReproduceCfg:
     dagger_controllers: tuple[str, ...] = (METHOD, END_TO_END)
     dagger_rounds: int = 3
     dagger_frames_per_round: int = 940  # 3 x 940 driven steps: at most half the demos again
-    dagger_mode: str = "gated"
+    # Plain DAgger (every visited frame labelled by the expert): on the Train world's
+    # validation it cut falls and straying after one round where the gated loop did not
+    # (docs/notes/dagger.md); the gated loop is what the drive page records.
+    dagger_mode: str = "all"
     dagger_val_starts: tuple[int, ...] = (1,)  # Train-world validation poses, each round
     generated_worlds: tuple[str, ...] = ("gen:101", "gen:102", "gen:103")
 
