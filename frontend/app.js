@@ -148,7 +148,8 @@ function onState(s) {
   const rec = $("rec-button");
   rec.textContent = s.recording === null ? "Start recording (Enter)" : `Stop recording episode ${s.recording} (Enter)`;
   rec.classList.toggle("recording", s.recording !== null);
-  if ($("world").value !== s.world && document.activeElement !== $("world")) $("world").value = s.world;
+  const world = worldOption[s.world] || s.world;
+  if ($("world").value !== world && document.activeElement !== $("world")) $("world").value = world;
   const recKey = `${s.recording}/${s.intervention}`;
   if (recKey !== lastRecording) { lastRecording = recKey; loadEpisodes(); }
   // The recording episode's row counts the frames recorded so far, as the HUD does; the
@@ -289,8 +290,19 @@ async function loadModels() {
   await loadShowcase();  // after the options exist, so that the showcase model is selected
 }
 
+const worldOption = {};  // the name a world's state carries (gen-101) -> its option (gen:101)
+
+/** The world selector: the worlds of worlds/, then the generated evaluation worlds. */
 async function loadWorlds() {
-  for (const n of await getJSON("/api/worlds")) $("world").appendChild(option(n));
+  const generated = el("optgroup");
+  generated.label = "generated";  // made from a seed, tuned on by nobody
+  for (const w of await getJSON("/api/worlds/choices")) {
+    const o = option(w.name);
+    o.title = w.generated ? "a generated world: made from a seed, tuned on by nobody" : w.description;
+    (w.generated ? generated : $("world")).appendChild(o);
+    worldOption[w.world] = w.name;
+  }
+  if (generated.children.length) $("world").appendChild(generated);
 }
 
 async function post(path, body) {

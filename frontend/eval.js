@@ -13,14 +13,18 @@ const pmci = (c) => pm(c.mean, c.std) + (c.ci ? ` [${c.ci[0].toFixed(1)}, ${c.ci
 const pval = (c) => (c.p_value == null ? "" : ` (p = ${c.p_value.toFixed(3)})`);
 const PAPER_ROWS = ["falling", "too_near_wall"];  // the counters the paper reports
 
+const BOARD_COLUMNS = 11;  // the leaderboard's columns, which its empty row spans
+const jobWorlds = (job) => (job.params.worlds || [job.params.world]).join(" + ");
+
 const panel = jobPanel({
   keep: (j) => j.kind === "eval",
-  title: (job) => `${job.id} · ${job.params.model} on ${job.params.world}`,
+  title: (job) => `${job.id} · ${job.params.model} on ${jobWorlds(job)}`,
   status: (job) => `${job.status}${job.error ? " · " + job.error : ""} · ${Math.round(100 * job.progress)}%`,
-  cells: (j) => [j.id, j.params.model, j.params.world, j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)} events/run` : (j.error || "")],
+  cells: (j) => [j.id, j.params.model, jobWorlds(j), j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)} events/run` : (j.error || "")],
   onEnd: (job) => {
     panel.load();
-    if (job.status === "succeeded") { $("table-world").value = job.params.world; loadTable(); }
+    // Table I shows the job's first world, by the name its runs carry (gen-101 for gen:101).
+    if (job.status === "succeeded") { $("table-world").value = job.result.world.split("+")[0]; loadTable(); }
   },
 });
 
@@ -125,7 +129,11 @@ function renderBoard(rows) {
     const td = el("td"), b = el("button", "Figure"); b.onclick = () => showFigure(r.id, true); td.appendChild(b); tr.appendChild(td);
     $("board").appendChild(tr);
   }
-  if (!rows.length) $("board").appendChild(row(["nothing evaluated on this world yet"]));
+  if (!rows.length) {
+    const tr = row(["nothing evaluated on this world yet"]);
+    tr.firstChild.colSpan = BOARD_COLUMNS;
+    $("board").appendChild(tr);
+  }
 }
 
 async function loadTable() {
@@ -142,27 +150,52 @@ async function loadTable() {
 }
 
 async function init() {
-  const [models, worlds, state, kinds] = await Promise.all([getJSON("/api/models"), getJSON("/api/worlds"), getJSON("/api/state"), getJSON("/api/kinds")]);
+  const [models, worlds, state, kinds] = await Promise.all([getJSON("/api/models"), getJSON("/api/worlds/choices"), getJSON("/api/state"), getJSON("/api/kinds")]);
   paperKinds = new Set(kinds.filter((k) => k.paper).map((k) => k.kind));
-  if (state.world && !worlds.includes(state.world)) worlds.push(state.world);  // the served world
+  if (state.world && !worlds.some((w) => w.world === state.world)) {
+    worlds.unshift({ name: state.world, world: state.world, generated: false });  // the served world
+  }
   for (const m of models.filter((m) => m.kind !== "autoencoder")) {
     $("model").appendChild(option(m.id, `${m.id} (${m.kind})`));
   }
+  const first = worlds.some((w) => w.name === "test") ? "test" : worlds[0]?.name;
   for (const w of worlds) {
-    for (const sel of [$("world"), $("table-world")]) sel.appendChild(option(w));
+    $("worlds").appendChild(worldBox(w, w.name === first));
+    $("table-world").appendChild(option(w.world, w.name));
   }
   const want = new URLSearchParams(location.search).get("model");
   if (want) $("model").value = want;
-  if (worlds.includes("test")) { $("world").value = "test"; $("table-world").value = "test"; }
+  if (first) $("table-world").value = worlds.find((w) => w.name === first).world;
   loadTable();
   const running = (await panel.load()).find(active);
   if (running) panel.follow(running.id);
 }
 
+/** A world's checkbox in the form; a generated world says so. */
+function worldBox(w, checked) {
+  const label = el("label", "", "choice"), box = el("input");
+  box.type = "checkbox"; box.value = w.name; box.checked = checked;
+  label.title = w.description || "";
+  label.append(box, w.generated ? ` ${w.name} (generated)` : ` ${w.name}`);
+  return label;
+}
+
+/** The start poses typed in the form ("0, 1"), null when empty; throws on anything else. */
+function startPoses() {
+  const text = $("starts").value.trim();
+  if (!text) return null;
+  if (!/^\d+(\s*,\s*\d+)*$/.test(text)) throw new Error(`start poses: whole numbers separated by commas (0,1), not ${JSON.stringify(text)}`);
+  return text.split(",").map(Number);
+}
+
 $("eval-form").addEventListener("submit", async (e) => {
   e.preventDefault();
+  const worlds = [...document.querySelectorAll("#worlds input:checked")].map((b) => b.value);
+  if (!worlds.length) { say("choose at least one world"); return; }
+  let starts;
+  try { starts = startPoses(); } catch (err) { say(err.message); return; }
   const body = {
-    kind: "eval", model: $("model").value, world: $("world").value,
+    kind: "eval", model: $("model").value, world: worlds[0], worlds, starts,
     runs: Number($("runs").value || 5), steps: Number($("steps").value || 1800),
     seed: Number($("seed").value || 0), group: $("group").value.trim() || null,
   };

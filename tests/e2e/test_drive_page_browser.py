@@ -181,6 +181,27 @@ def test_the_page_fits_the_window_and_the_3d_view_has_half_of_it(
     page.context.close()
 
 
+def test_the_world_selector_loads_a_generated_world(server: str, browser: Browser) -> None:
+    """Last of the tests on the module's server: it leaves the tiny world behind."""
+    _pause(server)
+    page = _open(browser, server)
+    page.click("#intro-close")
+    page.wait_for_selector("#world option[value='gen:102']", state="attached")
+    offered = page.eval_on_selector_all(
+        "#world optgroup[label=generated] option", "os => os.map(o => o.value)"
+    )
+    assert offered == ["gen:101", "gen:102", "gen:103"]
+    page.select_option("#world", "gen:102")
+    page.wait_for_function(
+        "document.querySelector('#message').textContent === 'world gen:102 loaded'",
+        timeout=30_000,
+    )
+    assert get_json(f"{server}/api/state")["world"] == "gen-102"
+    page.wait_for_timeout(600)  # a few state updates: the selector keeps showing the world
+    assert page.eval_on_selector("#world", "s => s.value") == "gen:102"
+    page.context.close()
+
+
 def _train_shipped(home: Path, world: Path) -> tuple[str, str]:
     """A tiny RDL model (and its autoencoder) in home/shipped, marked shipped the way the
     project's own are, and a newer RDL model in home/models that is not."""

@@ -1,4 +1,5 @@
-"""The evaluation page in a real headless Chromium: start an evaluation, see Table I fill in."""
+"""The evaluation page in a real headless Chromium: start an evaluation on two worlds, see
+Table I fill in."""
 
 from __future__ import annotations
 
@@ -19,9 +20,12 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/eval")
-            page.wait_for_function("document.querySelector('#world option[value=tiny]')")
-            page.select_option("#world", "tiny")
-            page.fill("#runs", "2")
+            page.wait_for_selector("#worlds input[value='gen:101']")
+            empty_board = page.eval_on_selector("#board td", "td => td.colSpan")
+            page.uncheck("#worlds input[value=test]")
+            page.check("#worlds input[value=tiny]")
+            page.check("#worlds input[value='gen:101']")
+            page.fill("#starts", "0, 1")
             page.fill("#steps", "20")
             page.click("#start")
             page.wait_for_function(
@@ -53,12 +57,16 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+    assert empty_board == 11, "the leaderboard's empty row spans all its columns"
     assert first_row.startswith("Falling and losing balance (events)")
     assert board_heads == ["falls (events)", "too near (steps)", "lost (events)"]
     assert caveat.startswith("Caveat: Steps per run: Expert 20; the paper's runs are 1,800")
     assert "not comparable" in caveat
-    assert "expert-tiny-s0-2x20" not in board and "expert" in board and "2 × 20" in board
+    assert "expert-tiny+gen-101-at0_1-x20" not in board and "expert" in board and "2 × 20" in board
     assert [(j["kind"], j["status"]) for j in jobs] == [("eval", "succeeded")]
+    assert jobs[0]["params"]["worlds"] == ["tiny", "gen:101"]
+    assert jobs[0]["params"]["starts"] == [0, 1]
+    assert jobs[0]["result"]["world"] == "tiny+gen-101"
 
 
 def _table(columns: list[tuple[str, str]]) -> dict:
