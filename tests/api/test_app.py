@@ -46,6 +46,7 @@ API = {
     ("get", "/api/drive/showcase"),
     ("post", "/api/world"),
     ("get", "/api/worlds"),
+    ("get", "/api/worlds/choices"),
     ("get", "/api/worlds/{name}/geometry"),
 }
 

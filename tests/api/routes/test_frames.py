@@ -75,5 +75,22 @@ def test_the_expert_track_repeats_the_clean_experts_labels(lab: tuple[TestClient
     assert len(expert) == 15 and expert == recorded
     assert set(expert) <= set(COMMANDS.values)
     r = client.get("/api/episodes/1/expert")  # recorded on a world that is not in worlds/
-    assert r.status_code == 404 and "'tiny' is not a world file" in r.json()["detail"]
+    assert r.status_code == 404 and "no world named 'tiny'" in r.json()["detail"]
     assert client.get("/api/episodes/9/expert").status_code == 404
+
+
+def test_the_expert_track_of_an_episode_on_a_generated_world(lab: tuple[TestClient, str]) -> None:
+    from rdlnav.control import ExpertController, rollout
+    from rdlnav.data import Recorder
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    client, db = lab
+    world = load_world("gen:102")
+    sim, rec = Simulation(world), Recorder(make_engine(db))
+    episode = rec.start(world=world.spec.name, driver="expert", control_period_s=0.4)
+    rollout(sim, ExpertController(world), steps=5, on_step=rec.add)
+    rec.stop()
+    sim.close()
+    recorded = client.get(f"/api/episodes/{episode}/tracks").json()["recorded"]
+    assert client.get(f"/api/episodes/{episode}/expert").json()["command"] == recorded
