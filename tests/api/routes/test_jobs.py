@@ -37,6 +37,8 @@ def test_bad_worlds_and_start_poses_are_refused(client: TestClient) -> None:
 
     code, text = post(kind="eval", worlds=["tiny", "tiny"])
     assert code == 422 and "a world is named twice: tiny, tiny" in text
+    code, text = post(kind="eval", worlds=["gen:101", "gen-101"])
+    assert code == 422 and "a world is named twice: gen:101, gen-101" in text
     code, text = post(kind="eval", worlds=["test", "gen:12x"])
     assert code == 422 and "'gen:12x'" in text
     code, text = post(kind="eval", worlds=["test", "atlantis"])

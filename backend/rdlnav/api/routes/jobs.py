@@ -247,9 +247,9 @@ def _eval_params(body: EvalRequest, live: LiveSession, models_dir: Path) -> dict
     """An evaluation job's parameters, with the world files it runs on (`world_paths`, one for
     each of `worlds`, else for `world`); 422 names a bad field."""
     names = body.worlds or [body.world]
-    if len(set(names)) < len(names):
-        raise HTTPException(422, f"worlds: a world is named twice: {', '.join(names)}")
     paths = [_world_path(name, live) for name in names]
+    if len(set(paths)) < len(paths):  # gen:101 and gen-101 name one world
+        raise HTTPException(422, f"worlds: a world is named twice: {', '.join(names)}")
     try:
         if body.model != "expert":
             load_record(body.model, models_dir, allow_paths=False)  # an id of models_dir only
