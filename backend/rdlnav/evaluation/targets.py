@@ -40,6 +40,10 @@ def _mean(values: Sequence[float]) -> float:
     return sum(values) / len(values) if values else float("nan")
 
 
+def _rounds(n: int) -> str:
+    return f"{n} round" + "s" * (n != 1)
+
+
 def _check(name: str, holds: bool, detail: str) -> dict[str, Any]:
     return {"check": name, "holds": bool(holds), "detail": detail}
 
@@ -100,7 +104,7 @@ def dagger_targets(doc: Mapping[str, Any]) -> dict[str, Any] | None:
         _check(
             f"budget: at most {MAX_ROUNDS} rounds, at most {budget:.0f} frames added",
             last <= MAX_ROUNDS and added <= budget,
-            f"{last} rounds, at most {added} frames added by a seed's loop",
+            f"{_rounds(last)}, at most {added} frames added by a seed's loop",
         )
     )
     holds = all(c["holds"] for c in checks)
@@ -113,7 +117,8 @@ def targets_section(targets: Mapping[str, Any] | None) -> list[str]:
         return []
     lines = [
         "",
-        f"### {label(targets['controller'])} after {targets['round']} DAgger rounds: the targets",
+        f"### {label(targets['controller'])} after DAgger ({_rounds(targets['round'])}): "
+        "the targets",
         "",
         "| target | holds | measured |",
         "|---|---|---|",
