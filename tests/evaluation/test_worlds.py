@@ -20,7 +20,13 @@ from rdlnav.world import load_world_spec
 from tests.conftest import TINY_WORLD, write_world
 
 REPO = Path(__file__).resolve().parents[2]
-COMMITTED = json.loads((REPO / "docs" / "reproduction" / "results.json").read_text())
+# The committed reproduction's Table I part (its DAgger stage left out: added where a test
+# needs it).
+COMMITTED = {
+    k: v
+    for k, v in json.loads((REPO / "docs" / "reproduction" / "results.json").read_text()).items()
+    if not k.startswith("dagger")
+}
 TEST_SPEC = load_world_spec(REPO / "worlds" / "test.toml")
 
 
@@ -65,8 +71,8 @@ def test_the_report_gives_table_one_on_the_test_world_and_every_world_pooled() -
     assert "## Per world" in report and "## Per world" not in one
     # The other world adds one fall to every run: +1 there, +0.5 pooled, spread unchanged.
     assert (
-        "| Basic SDL | 16.4 ± 0.9 [15.6, 17.0] | 17.4 ± 0.9 [16.6, 18.0] "
-        "| 16.9 ± 0.9 [16.1, 17.5] |"
+        "| Basic SDL | 16.1 ± 0.5 [15.7, 16.6] | 17.1 ± 0.5 [16.7, 17.6] "
+        "| 16.6 ± 0.5 [16.2, 17.1] |"
     ) in report
     assert "| falls (events per run) |" not in report
     assert "| Falling and losing balance (events per run) | test (Test) | other |" in report
@@ -86,7 +92,7 @@ def test_the_report_renders_dagger_rounds_when_the_results_have_them() -> None:
     report = render_report(COMMITTED | {"dagger": rounds}, TEST_SPEC)
     assert "## Beyond the paper: DAgger" in report
     assert "| controller | round | frames added | takeover share | test: falling and " in report
-    assert "| RDL | 0 | 0 | 25% | 4.2 ± 4.2 [1.0, 7.6] | 0.0 ± 0.0 [0.0, 0.0] | – | – |" in report
+    assert "| RDL | 0 | 0 | 25% | 4.6 ± 1.2 [3.7, 5.5] | 0.0 ± 0.0 [0.0, 0.0] | – | – |" in report
     assert "| RDL | 1 | 470 | 10% | 0.0 ± 0.0 [0.0, 0.0] | 0.0 ± 0.0 [0.0, 0.0] | 0.0" in report
     assert "DAgger" not in render_report(COMMITTED, TEST_SPEC)
 
