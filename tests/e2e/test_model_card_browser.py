@@ -51,10 +51,15 @@ def _rdl() -> str:
 def _check_card(page: Page) -> None:
     page.wait_for_function("document.querySelector('#model-card h2') !== null")
     card = page.evaluate(CARD)
-    assert card["open"] and card["title"] == "RDL (rdl), seed 1", card
-    assert "5640 frames in 12 episodes" in card["text"], "the card names its data"
+    title = next(r.card for r in list_models(SHIPPED) if r.kind == "rdl").splitlines()[0]
+    assert card["open"] and card["title"] == title.removeprefix("# "), card
+    assert card["title"].startswith("RDL (rdl) after DAgger"), "the shipped RDL is the DAgger one"
+    assert "5640 noisy-expert frames" in card["text"], "the card names its data"
     assert "Test world" in card["text"] and "falls" in card["text"], "and its evaluation"
-    assert card["th"] == ["failure", "this model", "all 5 seeds (mean ± std)"], card
+    rounds, runs = card["th"][:4], card["th"][4:]  # the header rows of the card's two tables
+    validation = "Train-world validation: falls, too far"
+    assert rounds == ["round", "frames added", "takeover share", validation], card
+    assert runs[:3] == ["world", "start", "steps"] and "falls" in runs, card
     page.keyboard.press("Escape")
     page.wait_for_function("!document.getElementById('model-card').open")
 
