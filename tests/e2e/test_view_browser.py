@@ -59,6 +59,7 @@ def _settled(page: Page, timeout: float = 90) -> np.ndarray:
 
 def test_the_guideline_runs_along_the_ground(drive_page: Page) -> None:
     """From the follow camera the ribbon starts near the bottom of the view and runs on."""
+    drive_page.click("#intro-close")  # the first screen's box lies over the view's centre
     rgb = _settled(drive_page)
     h, w, _ = rgb.shape
     lower = _paint(rgb)[h // 2 :]
