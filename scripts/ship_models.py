@@ -118,7 +118,12 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
         v = r["val"]
         val = f"{v['falling']} falls, {v['too_far_wall']} steps"
         lines.append(f"| {r['round']} | {r['frames_added']} | {share} | {val} |")
-    lines += ["", "Its runs after the last round (control steps, failures per run):", ""]
+    lines += [
+        "",
+        "Its runs on the Test world and the generated worlds after the last round (failures "
+        "per run):",
+        "",
+    ]
     lines += ["| world | start | steps | " + " | ".join(ROWS.values()) + " |"]
     lines += ["|---|---|---|" + "---|" * len(ROWS)]
     for run in (r for r in runs if r["model_id"] == model_id):
