@@ -20,12 +20,11 @@ from rdlnav.world import load_world_spec
 from tests.conftest import TINY_WORLD, write_world
 
 REPO = Path(__file__).resolve().parents[2]
-# The committed reproduction's Table I part (its DAgger stage left out: added where a test
-# needs it).
-COMMITTED = {
-    k: v
-    for k, v in json.loads((REPO / "docs" / "reproduction" / "results.json").read_text()).items()
-    if not k.startswith("dagger")
+# The committed reproduction's Table I part (its DAgger stage and figures left out: added
+# where a test needs them).
+_DOC = json.loads((REPO / "docs" / "reproduction" / "results.json").read_text())
+COMMITTED = {k: v for k, v in _DOC.items() if not k.startswith("dagger")} | {
+    "figures": {k: v for k, v in _DOC["figures"].items() if not k.endswith("-dagger")}
 }
 TEST_SPEC = load_world_spec(REPO / "worlds" / "test.toml")
 

@@ -28,6 +28,7 @@ from rdlnav.world.spec import WorldSpec
 __all__ = ["render_report", "rewrite_report", "on_test_world"]
 
 Runs = Mapping[str, Sequence[Mapping[str, Any]]]
+DAGGER_SUFFIX = "-dagger"  # a figure of a kind's models after the DAgger rounds
 _CORNER_M = 3.0  # a too-near event this close to a corner of the wall is at that corner
 
 
@@ -208,7 +209,9 @@ def _runs(by_controller: Runs, test_world: str, *, several: bool) -> list[str]:
 def _figures(figures: Mapping[str, str]) -> list[str]:
     lines = ["", "## Trajectories (as the paper's Fig. 8)", ""]
     for kind, path in figures.items():
-        lines += [f"### {label(kind)}", "", f"![{kind}]({path})", ""]
+        base = kind.removesuffix(DAGGER_SUFFIX)
+        name = label(base) + (" after DAgger" if base != kind else "")
+        lines += [f"### {name}", "", f"![{kind}]({path})", ""]
     return lines
 
 

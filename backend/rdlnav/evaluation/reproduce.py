@@ -37,6 +37,7 @@ from rdlnav.evaluation.executors import run_many
 from rdlnav.evaluation.figure import draw_trajectories
 from rdlnav.evaluation.progress import Count, Log, Tell
 from rdlnav.evaluation.record import EvalConfig, evaluation_record
+from rdlnav.evaluation.report import DAGGER_SUFFIX as _DAGGER
 from rdlnav.evaluation.report import render_report
 from rdlnav.evaluation.results import results_document, strip_path
 from rdlnav.evaluation.run import RunSpec
@@ -49,7 +50,6 @@ from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
 
-_DAGGER = "-dagger"  # a figure key's suffix: the kind's models after the DAgger rounds
 Runs = dict[str, list[dict[str, Any]]]
 
 
