@@ -64,11 +64,13 @@ function render() {
   }));
 }
 
-/** A finished DAgger job in the page's result box: its last model, and where the rounds are. */
+/** A finished DAgger job in the page's result box: its model (the round that validated best),
+ *  and where the rounds are. */
 export function daggerResult(job, box) {
   const rounds = job.result.rounds || [];
   const last = rounds[rounds.length - 1];
-  box.appendChild(el("div", `${rounds.length - 1} rounds, ${last.frames_total_added} frames added; last model ${job.result.model_id}`));
+  const chosen = job.result.chosen_round ?? last.round;
+  box.appendChild(el("div", `${rounds.length - 1} rounds, ${last.frames_total_added} frames added; best on validation: round ${chosen}, model ${job.result.model_id}`));
   const b = el("button", "Show the rounds");
   b.onclick = () => { follow(job.id); $("dagger-title").scrollIntoView(); };
   box.appendChild(b);

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from rdlnav.evaluation.dagger_stage import GENERATED
+from rdlnav.evaluation.dagger_stage import CHOSEN, GENERATED
 from rdlnav.evaluation.report import on_test_world
 from rdlnav.evaluation.table import label, markdown_table
 from rdlnav.evaluation.targets import dagger_targets, targets_section
@@ -49,6 +49,8 @@ def _dagger_table(doc: Mapping[str, Any]) -> list[str]:
     for row in doc["dagger"]:
         cells = [_cell(row["worlds"].get(w), k) for w, _ in places for k in COUNTERS]
         r = "–" if row["round"] is None else str(row["round"])
+        if row["round"] == CHOSEN:
+            r = "best on validation (" + ", ".join(str(x) for x in row["rounds"]) + ")"
         added = "–" if row["frames_added"] is None else f"{row['frames_added']:.0f}"
         lines.append(f"| {label(row['controller'])} | {r} | {added} | " + " | ".join(cells) + " |")
     return lines
@@ -61,7 +63,8 @@ def results_block(doc: Mapping[str, Any]) -> str:
     if doc.get("dagger"):
         lines += [
             "Beyond the paper, DAgger from each seed's model (mean ± std over seeds; round 0 is "
-            "the Table I model; the generated worlds are "
+            'the Table I model; "best on validation" is each seed\'s round that drove best on '
+            "the Train world, the loops' result; the generated worlds are "
             + ", ".join(f"`{w}`" for w in doc["config"]["generated_worlds"])
             + ", pooled):",
             "",

@@ -6,9 +6,10 @@ numbers), with the autoencoder it was trained on. Each gets a model card: its da
 recipe, and its evaluation on the Test world beside the 5-seed mean.
 
 Where the reproduction ran DAgger loops for the paper's method, its shipped model is instead
-the last round's model of the loop whose last round drove best on the Train world's validation
-runs (fewest falls, then fewest steps too far, then the lower seed), with a card that gives the
-rounds, the frames they added, and its runs on the Test and generated worlds.
+the model of the loop whose model (its best round on the Train world's validation) validated
+best by the score that chose the rounds (`rdlnav.learning.dagger.val_score`; then the lower
+seed), with a card that gives the rounds, the frames they added, and its runs on the Test and
+generated worlds.
 
     .venv/bin/python scripts/ship_models.py reproduce/FOLDER [--out models/shipped]
 """
@@ -21,6 +22,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from rdlnav.learning.dagger import val_score
 from rdlnav.learning.kinds import KINDS, METHOD, PAPER_KINDS
 from rdlnav.learning.registry import load_record
 
@@ -66,9 +68,7 @@ def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
         "|---|---|---|",
     ]
     for key, label in ROWS.items():
-        lines.append(
-            f"| {label} | {run['failures'][key]} | {mean[key]:.1f} ± {std[key]:.1f} |"
-        )
+        lines.append(f"| {label} | {run['failures'][key]} | {mean[key]:.1f} ± {std[key]:.1f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -80,35 +80,36 @@ _MODES = {
 
 
 def _best_loop(doc: dict[str, Any]) -> dict[str, Any] | None:
-    """The method's DAgger loop whose last round validated best on the Train world."""
+    """The method's DAgger loop whose model (its chosen round) validated best on the Train
+    world, by the score that chose the rounds; the lowest seed of equals."""
     loops = [lp for lp in doc.get("dagger_loops", []) if lp["controller"] == METHOD]
     if not loops:
         return None
 
-    def score(lp: dict[str, Any]) -> tuple[int, int, int]:
-        val = lp["rounds"][-1]["val"]
-        return (val["falling"], val["too_far_wall"], lp["seed"])
+    def score(lp: dict[str, Any]) -> tuple[float, int]:
+        return (val_score(lp["rounds"][lp["chosen"]]["val"]), lp["seed"])
 
     return min(loops, key=score)
 
 
 def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
     """The card of a DAgger model: how it was made, its rounds, and its runs."""
-    last = loop["rounds"][-1]
-    seed, model_id = loop["seed"], last["model_id"]
-    runs = doc["dagger_runs"][f"{METHOD}@{last['round']}"]
+    chosen = loop["rounds"][loop["chosen"]]
+    seed, model_id, n = loop["seed"], chosen["model_id"], loop["rounds"][-1]["round"]
+    runs = doc["dagger_runs"][f"{METHOD}@chosen"]
     cfg, data = doc["config"], doc["data"]
     lines = [
-        f"# {KINDS[METHOD].label} ({METHOD}) after DAgger (round {last['round']}), seed {seed}",
+        f"# {KINDS[METHOD].label} ({METHOD}) after DAgger (round {chosen['round']}), seed {seed}",
         "",
         f"Made by a full `rdlnav reproduce`: the seed-{seed} {KINDS[METHOD].label} trained on "
         f"{data['demo_frames']} noisy-expert frames of the {cfg['train_world']} world, then "
-        f"{last['round']} round{'s' * (last['round'] > 1)} of DAgger there "
+        f"{n} round{'s' * (n > 1)} of DAgger there "
         f"({_MODES[cfg['dagger_mode']]}; {cfg['dagger_frames_per_round']} driven steps a round), "
         "each round trained again on the demonstrations and every frame the rounds added. "
-        "Shipped by `scripts/ship_models.py`: "
-        "of the 5 seeds' loops, the one whose last round drove best on the Train world's "
-        "validation runs (never chosen by Test numbers).",
+        f"This is round {chosen['round']}'s model, the round of its loop that validated best "
+        "on the Train world (falls + lost trajectories + 10 x the share of steps outside the "
+        "wall band). Shipped by `scripts/ship_models.py`: of the 5 seeds' loops, the one whose "
+        "model validated best by the same score (never chosen by Test numbers).",
         "",
         "| round | frames added | takeover share | Train-world validation: falls, too far |",
         "|---|---|---|---|",
@@ -120,8 +121,7 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
         lines.append(f"| {r['round']} | {r['frames_added']} | {share} | {val} |")
     lines += [
         "",
-        "Its runs on the Test world and the generated worlds after the last round (failures "
-        "per run):",
+        "Its runs on the Test world and the generated worlds (failures per run):",
         "",
     ]
     lines += ["| world | start | steps | " + " | ".join(ROWS.values()) + " |"]
@@ -155,7 +155,7 @@ def main() -> None:
         chosen = _choose(doc, kind)
         loop = _best_loop(doc) if kind == METHOD else None
         if loop is not None:
-            chosen = {"model_id": loop["rounds"][-1]["model_id"], "seed": loop["seed"]}
+            chosen = {"model_id": loop["rounds"][loop["chosen"]]["model_id"], "seed": loop["seed"]}
             _ship(models / chosen["model_id"], args.out, _dagger_card(doc, loop))
         else:
             _ship(models / chosen["model_id"], args.out, _card(doc, chosen))

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rdlnav.evaluation.dagger_stage import GENERATED, DaggerPlan, _round_specs, dagger_rounds
+from rdlnav.evaluation.dagger_stage import (
+    CHOSEN,
+    GENERATED,
+    DaggerPlan,
+    _round_specs,
+    dagger_rounds,
+)
 from rdlnav.evaluation.table import EXPERT
 
 PLAN = DaggerPlan(
@@ -23,7 +29,7 @@ PLAN = DaggerPlan(
 )
 
 
-def _loop(seed: int, frames: tuple[int, ...]) -> dict:
+def _loop(seed: int, frames: tuple[int, ...], chosen: int | None = None) -> dict:
     rounds = [
         {
             "round": r,
@@ -31,11 +37,12 @@ def _loop(seed: int, frames: tuple[int, ...]) -> dict:
             "frames_added": f,
             "frames_total_added": sum(frames[: r + 1]),
             "takeover_share": None if r == 0 else 0.1 * r,
-            "val": {"runs": []},
+            "val": {"runs": [], "falling": r, "too_far_wall": 10 * r},
         }
         for r, f in enumerate(frames)
     ]
-    return {"controller": "rdl", "seed": seed, "rounds": rounds}
+    last = len(frames) - 1
+    return {"controller": "rdl", "seed": seed, "rounds": rounds, "chosen": chosen or last}
 
 
 def _run(world: str, seed: int, falls: int) -> dict:
@@ -46,20 +53,26 @@ def _run(world: str, seed: int, falls: int) -> dict:
 
 
 def test_each_round_drives_where_the_report_needs_it() -> None:
-    loops = [_loop(0, (0, 4, 6)), _loop(1, (0, 5, 5))]
+    loops = [_loop(0, (0, 4, 6)), _loop(1, (0, 5, 5), chosen=1)]
     specs, owners = _round_specs(PLAN, loops, [0, 1], Path("/m"))
     places = [(o, s.model, s.world, s.start) for o, s in zip(owners, specs, strict=True)]
     mine = [p for p in places if p[1].startswith("/m/m1-")]
+    one, chosen = ("rdl", 1), ("rdl", CHOSEN)
     assert mine == [
-        (("rdl", 0), "/m/m1-0", "gen:1", 1),  # round 0 on Test is Table I's runs
-        (("rdl", 0), "/m/m1-0", "gen:2", 1),
-        (("rdl", 1), "/m/m1-1", "/w/test.toml", 1),  # a middle round: the Test world only
-        (("rdl", 2), "/m/m1-2", "/w/test.toml", 1),
-        (("rdl", 2), "/m/m1-2", "/w/test.toml", 3),  # the last: Table I's second pose too
-        (("rdl", 2), "/m/m1-2", "gen:1", 1),
-        (("rdl", 2), "/m/m1-2", "gen:2", 1),
+        ((("rdl", 0),), "/m/m1-0", "gen:1", 1),  # round 0 on Test is Table I's runs
+        ((("rdl", 0),), "/m/m1-0", "gen:2", 1),
+        ((one, chosen), "/m/m1-1", "/w/test.toml", 1),  # the chosen round counts twice
+        ((chosen,), "/m/m1-1", "/w/test.toml", 3),  # Table I's second pose: the chosen only
+        ((one, chosen), "/m/m1-1", "gen:1", 1),
+        ((one, chosen), "/m/m1-1", "gen:2", 1),
+        ((("rdl", 2),), "/m/m1-2", "/w/test.toml", 1),  # a round not chosen: Test only
     ]
-    expert = [p for p in places if p[0] == (EXPERT, 0)]
+    last = [p for p in places if p[1].startswith("/m/m0-2")]  # seed 0 chose its last round
+    assert [(p[2], p[3]) for p in last] == [("/w/test.toml", 0), ("/w/test.toml", 2)] + [
+        ("gen:1", 0),
+        ("gen:2", 0),
+    ]
+    expert = [p for p in places if p[0] == ((EXPERT, 0),)]
     assert [(p[2], p[3]) for p in expert] == [(w, s) for s in (0, 1) for w in ("gen:1", "gen:2")]
     assert all(s.steps == 7 and s.index == s.seed for s in specs)
 
@@ -69,12 +82,18 @@ def test_rows_average_the_seeds_and_pool_the_generated_worlds() -> None:
     runs = {
         ("rdl", 0): [_run("gen:1", 0, 2), _run("gen:2", 0, 4), _run("gen:1", 1, 0)],
         ("rdl", 1): [_run("test", 0, 1), _run("test", 1, 3), _run("gen:1", 0, 0)],
+        ("rdl", CHOSEN): [_run("test", 0, 1), _run("test", 1, 3), _run("test", 1, 5)],
         (EXPERT, 0): [_run("gen:1", 0, 0)],
     }
     table = {"rdl": [_run("test", 0, 5), _run("test", 1, 7)], EXPERT: [_run("test", 0, 0)]}
     rows = dagger_rounds(loops, runs, table, ("gen:1", "gen:2"))
-    assert [(r["controller"], r["round"]) for r in rows] == [("rdl", 0), ("rdl", 1), (EXPERT, None)]
-    zero, one, expert = rows
+    kinds = [(r["controller"], r["round"]) for r in rows]
+    assert kinds == [("rdl", 0), ("rdl", 1), ("rdl", CHOSEN), (EXPERT, None)]
+    zero, one, chosen, expert = rows
+    # Each seed's chosen round: seed 0's runs average 1, seed 1's (3 + 5) / 2 = 4.
+    assert chosen["rounds"] == [1, 1] and chosen["models"] == ["m0-1", "m1-1"]
+    assert chosen["worlds"]["test"]["mean"]["failures"]["falling"] == 2.5
+    assert [v["falling"] for v in chosen["val"]] == [1, 1]
     assert zero["worlds"]["test"]["mean"]["failures"]["falling"] == 6.0  # Table I's runs
     # gen:1 and gen:2 pooled: seed 0 has (2 + 4) / 2 = 3, seed 1 has 0; their mean is 1.5.
     assert zero["worlds"][GENERATED]["mean"]["failures"]["falling"] == 1.5

@@ -63,9 +63,11 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert [r["round"] for r in loop0["rounds"]] == [0, 1]
     assert loop0["rounds"][0]["model_id"] == doc["controllers"]["rdl"]["runs"][0]["model_id"]
     rows = [(r["controller"], r["round"]) for r in doc["dagger"]]
-    assert rows == [("rdl", 0), ("rdl", 1), ("expert", None)]
-    assert set(doc["dagger"][1]["worlds"]) == {"test", "gen-101"}
-    assert len(doc["dagger_runs"]["rdl@1"]) == 4  # per seed: the Test world and gen-101
+    assert rows == [("rdl", 0), ("rdl", 1), ("rdl", "chosen"), ("expert", None)]
+    assert loop0["chosen"] == 1 and doc["dagger"][2]["rounds"] == [1, 1]  # one round: it
+    assert set(doc["dagger"][2]["worlds"]) == {"test", "gen-101"}
+    assert len(doc["dagger_runs"]["rdl@chosen"]) == 4  # per seed: the Test world and gen-101
+    assert doc["dagger_runs"]["rdl@1"] == doc["dagger_runs"]["rdl@chosen"]
     assert doc["dagger_targets"]["controller"] == "rdl"
     assert "## Beyond the paper: DAgger" in report
     assert (out / doc["figures"]["rdl-dagger"]).read_bytes()[:4] == b"\x89PNG"

@@ -14,14 +14,16 @@ def _run(world: str, seed: int, **counts: int) -> dict:
 def _doc(test_falls: list[int], gen_falls: list[int], *, added: int = 900) -> dict:
     test = [_run("test", s, falling=f, too_far_wall=100) for s, f in enumerate(test_falls)]
     gen = [_run("gen:1", s, falling=f) for s, f in enumerate(gen_falls)]
-    loop = {"controller": "rdl", "rounds": [{"round": 3, "frames_total_added": added}]}
+    rounds = [{"round": r, "frames_total_added": added * r // 2} for r in range(3)]
+    loop = {"controller": "rdl", "rounds": [*rounds, {"round": 3, "frames_total_added": 0}]}
+    worst = [_run("test", s, falling=9) for s in range(len(test_falls))]
     return {
         "config": {"test_world": "test"},
         "generated_world_names": ["gen:1"],
         "data": {"demo_frames": 5640},
         "controllers": {"expert": {"runs": [_run("test", 0, too_far_wall=60)]}},
-        "dagger_loops": [loop],
-        "dagger_runs": {"rdl@3": test + gen},
+        "dagger_loops": [loop | {"chosen": 2}],  # round 2 validated best: the loop's model
+        "dagger_runs": {"rdl@chosen": test + gen, "rdl@3": worst},
     }
 
 
@@ -30,6 +32,7 @@ def test_a_good_result_meets_every_target() -> None:
     assert t["holds"] and len(t["checks"]) == 7
     lines = targets_section(t)
     assert "| Test: falls at most 1 a run | yes | 1.00 a run (seeds: 0, 1, 2, 1, 1) |" in lines
+    assert t["chosen"] == [2] and any("(rounds 2 for seeds in order)" in ln for ln in lines)
 
 
 def test_each_target_fails_on_its_own_numbers() -> None:

@@ -86,13 +86,18 @@ def test_the_report_renders_dagger_rounds_when_the_results_have_them() -> None:
         {"controller": "rdl", "round": 0, "frames_added": 0, "takeover_share": 0.25,
          "worlds": {"test": summarize(rdl)}},
         {"controller": "rdl", "round": 1, "frames_added": 470, "takeover_share": 0.1,
+         "val": [{"falling": 1, "too_far_wall": 30}, {"falling": 2, "too_far_wall": 41}],
          "worlds": {"test": summarize(better), "other": summarize(better)}},
+        {"controller": "rdl", "round": "chosen", "rounds": [1, 1], "frames_added": 470,
+         "takeover_share": None, "worlds": {"test": summarize(better)}},
     ]  # fmt: skip
     report = render_report(COMMITTED | {"dagger": rounds}, TEST_SPEC)
     assert "## Beyond the paper: DAgger" in report
-    assert "| controller | round | frames added | takeover share | test: falling and " in report
-    assert "| RDL | 0 | 0 | 25% | 4.6 ± 1.2 [3.7, 5.5] | 0.0 ± 0.0 [0.0, 0.0] | – | – |" in report
-    assert "| RDL | 1 | 470 | 10% | 0.0 ± 0.0 [0.0, 0.0] | 0.0 ± 0.0 [0.0, 0.0] | 0.0" in report
+    head = "| round | frames added | takeover share | Train validation: falls / too far"
+    assert head + " | test: falling and " in report
+    assert "| RDL | 0 | 0 | 25% | – | 4.6 ± 1.2 [3.7, 5.5] | 0.0 ± 0.0 [0.0, 0.0] | – |" in report
+    assert "| RDL | 1 | 470 | 10% | 1.5 / 36 | 0.0 ± 0.0 [0.0, 0.0] | 0.0 ± 0.0" in report
+    assert "| RDL | best on validation (1, 1) | 470 | – | – | 0.0 ± 0.0" in report
     assert "DAgger" not in render_report(COMMITTED, TEST_SPEC)
 
 

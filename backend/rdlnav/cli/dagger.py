@@ -65,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _dagger(args: argparse.Namespace) -> int:
-    from rdlnav.learning.dagger import DaggerCfg, run_dagger, summary_line
+    from rdlnav.learning.dagger import DaggerCfg, chosen_round, run_dagger, summary_line
     from rdlnav.settings import get_settings
 
     given = {k: getattr(args, k) for k in _CFG_ARGS if getattr(args, k) is not None}
@@ -89,11 +89,14 @@ def _dagger(args: argparse.Namespace) -> int:
         )
     finally:
         bar.close()
+    chosen = chosen_round(rounds)
     if args.json:
-        print(json.dumps({"config": cfg.as_dict(), "rounds": rounds}))
+        print(json.dumps({"config": cfg.as_dict(), "rounds": rounds, "chosen_round": chosen}))
     else:
         for row in rounds:
             print(summary_line(row))
+        model = rounds[chosen]["model_id"]
+        print(f"best on validation: round {chosen} ({model}), the loop's model")
     return 0
 
 

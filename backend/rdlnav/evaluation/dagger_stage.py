@@ -1,11 +1,11 @@
 """The reproduction beyond the paper: a DAgger loop from each of the Table I models of the
-chosen kinds, then every round's model on the Test world and the first and last rounds' models
-on generated worlds.
+chosen kinds, then every round's model on the Test world, and round 0's and the loop's chosen
+model on generated worlds.
 
-A loop starts from its seed's Table I model (round 0), drives the Train world with the takeover
-gate, retrains on the demonstrations plus its takeovers, and validates each round on the Train
-world (`rdlnav.learning.dagger`). The Test and generated worlds only measure; nothing here is
-chosen by them.
+A loop starts from its seed's Table I model (round 0), drives the Train world, retrains on the
+demonstrations plus what it recorded, and validates each round on the Train world
+(`rdlnav.learning.dagger`). The loop's model ("after DAgger") is its round that validated best
+(`chosen_round`); the Test and generated worlds only measure it. Nothing here is chosen by them.
 """
 
 from __future__ import annotations
@@ -23,10 +23,12 @@ from rdlnav.evaluation.run import RunSpec
 from rdlnav.evaluation.stats import summarize
 from rdlnav.evaluation.table import EXPERT
 
-__all__ = ["GENERATED", "DaggerPlan", "dagger_rounds", "evaluate_rounds", "run_loops"]
+__all__ = ["CHOSEN", "GENERATED", "DaggerPlan", "dagger_rounds", "evaluate_rounds", "run_loops"]
 
 Runs = list[dict[str, Any]]
+Owner = tuple[str, int | str]  # (kind, round), or (kind, CHOSEN) for each seed's chosen round
 GENERATED = "generated (pooled)"  # the generated worlds' runs together
+CHOSEN = "chosen"  # the round of each loop that validated best: the loop's model
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,7 +56,7 @@ def _loop(
     """One loop in a worker process (one torch thread: the pool is the parallelism)."""
     import torch
 
-    from rdlnav.learning.dagger import DaggerCfg, run_dagger
+    from rdlnav.learning.dagger import DaggerCfg, chosen_round, run_dagger
 
     torch.set_num_threads(1)
     cfg = DaggerCfg(
@@ -75,7 +77,12 @@ def _loop(
         worlds_dir=Path(worlds_dir),
         base_model=model["model_id"],
     )
-    return {"controller": model["controller"], "seed": model["seed"], "rounds": rounds}
+    return {
+        "controller": model["controller"],
+        "seed": model["seed"],
+        "rounds": rounds,
+        "chosen": chosen_round(rounds),
+    }
 
 
 def run_loops(
@@ -101,7 +108,8 @@ def run_loops(
             last = loops[-1]["rounds"][-1]
             tell.log(
                 f"dagger: {m['controller']} seed {m['seed']}: "
-                f"+{last['frames_total_added']} frames in {last['round']} rounds"
+                f"+{last['frames_total_added']} frames in {last['round']} rounds; "
+                f"best on validation: round {loops[-1]['chosen']}"
             )
             tell.done("dagger", len(loops), len(todo), "loops")
     return loops
@@ -109,15 +117,16 @@ def run_loops(
 
 def _round_specs(
     plan: DaggerPlan, loops: Sequence[dict[str, Any]], seeds: Sequence[int], models_dir: Path
-) -> tuple[list[RunSpec], list[tuple[str, int]]]:
+) -> tuple[list[RunSpec], list[tuple[Owner, ...]]]:
     """Where each round's model drives, seed s from start pose s as in Table I: rounds 1..K on
-    the Test world (the last round also from Table I's further poses s + j * len(seeds)); round
-    0's and the last round's models, and the expert, on every other world. Beside each spec,
-    its (kind, round); the expert's is (EXPERT, 0)."""
+    the Test world; the loop's chosen round also from Table I's further poses
+    s + j * len(seeds), and on every other world, as round 0 and the expert are. Beside each
+    spec, the (kind, round) rows it counts for: a chosen round's runs count for its round and
+    for (kind, CHOSEN); the expert's are (EXPERT, 0)."""
     specs: list[RunSpec] = []
-    owners: list[tuple[str, int]] = []
+    owners: list[tuple[Owner, ...]] = []
 
-    def add(model: str, owner: tuple[str, int], seed: int, places: list[tuple[str, int]]) -> None:
+    def add(model: str, owner: tuple[Owner, ...], seed: int, places: list[tuple[str, int]]) -> None:
         for world, start in places:
             specs.append(
                 RunSpec(
@@ -132,18 +141,19 @@ def _round_specs(
             owners.append(owner)
 
     for loop in loops:
-        s, last = loop["seed"], loop["rounds"][-1]["round"]
+        s, kind, chosen = loop["seed"], loop["controller"], loop["chosen"]
         for row in loop["rounds"]:
-            r = row["round"]
-            places = [(plan.test_world, s)] if r else []
-            if r == last:
-                more = range(1, plan.test_starts)
-                places += [(plan.test_world, s + j * len(seeds)) for j in more]
-            if r in (0, last):
-                places += [(w, s) for w in plan.other_worlds]
-            add(str(models_dir / row["model_id"]), (loop["controller"], r), s, places)
+            r, model = row["round"], str(models_dir / row["model_id"])
+            both = ((kind, r), (kind, CHOSEN)) if r == chosen else ((kind, r),)
+            if r:
+                add(model, both, s, [(plan.test_world, s)])
+            if r == chosen:
+                more = [(plan.test_world, s + j * len(seeds)) for j in range(1, plan.test_starts)]
+                add(model, ((kind, CHOSEN),), s, more)
+            if r == 0 or r == chosen:
+                add(model, both, s, [(w, s) for w in plan.other_worlds])
     for s in seeds:
-        add(EXPERT, (EXPERT, 0), s, [(w, s) for w in plan.other_worlds])
+        add(EXPERT, ((EXPERT, 0),), s, [(w, s) for w in plan.other_worlds])
     return specs, owners
 
 
@@ -155,8 +165,9 @@ def evaluate_rounds(
     models_dir: Path,
     workers: int | None,
     tell: Tell,
-) -> dict[tuple[str, int], Runs]:
-    """The runs of the rounds' models, by (kind, round), each with its model's id."""
+) -> dict[Owner, Runs]:
+    """The runs of the rounds' models, by (kind, round) and (kind, CHOSEN), each with its
+    model's id."""
     specs, owners = _round_specs(plan, loops, seeds, models_dir)
     tell.log(f"dagger eval: {len(specs)} runs of {plan.eval_steps} steps")
     done = [0]
@@ -166,10 +177,11 @@ def evaluate_rounds(
         tell.done("dagger eval", done[0], len(specs))
 
     results = run_many(specs, workers=workers, on_done=on_done)
-    out: dict[tuple[str, int], Runs] = {}
-    for spec, owner, r in zip(specs, owners, results, strict=True):
+    out: dict[Owner, Runs] = {}
+    for spec, keys, r in zip(specs, owners, results, strict=True):
         model_id = None if spec.model == EXPERT else Path(spec.model).name
-        out.setdefault(owner, []).append(r | {"model_id": model_id})
+        for key in keys:
+            out.setdefault(key, []).append(r | {"model_id": model_id})
     return out
 
 
@@ -192,31 +204,23 @@ def _by_world(runs: Runs, other_worlds: Sequence[str]) -> dict[str, Any]:
 
 def dagger_rounds(
     loops: Sequence[dict[str, Any]],
-    runs: dict[tuple[str, int], Runs],
+    runs: dict[Owner, Runs],
     table_runs: dict[str, Runs],
     other_worlds: Sequence[str],
 ) -> list[dict[str, Any]]:
     """One row per (kind, round) for the report: frames added and takeover share (mean over
-    seeds), the round's models and a summary per world of its runs; then the expert's row.
-    Round 0's Test-world runs are the kind's Table I runs (`table_runs`, by kind)."""
+    seeds), the round's models, their Train-world validation and a summary per world of their
+    runs; after a kind's rounds, its chosen row (each seed's best round on validation); then
+    the expert's row. Round 0's Test-world runs are the kind's Table I runs (`table_runs`)."""
     rows = []
     for kind in dict.fromkeys(loop["controller"] for loop in loops):
         mine = [loop for loop in loops if loop["controller"] == kind]
         for r in range(len(mine[0]["rounds"])):
-            got = [loop["rounds"][r] for loop in mine]
             these = (list(table_runs.get(kind, [])) if r == 0 else []) + runs.get((kind, r), [])
-            rows.append(
-                {
-                    "controller": kind,
-                    "round": r,
-                    "frames_added": _mean([g["frames_added"] for g in got]),
-                    "frames_total_added": _mean([g["frames_total_added"] for g in got]),
-                    "takeover_share": _mean([g["takeover_share"] for g in got]),
-                    "models": [g["model_id"] for g in got],
-                    "val": [g["val"] for g in got],
-                    "worlds": _by_world(these, other_worlds),
-                }
-            )
+            rows.append(_row(kind, r, [loop["rounds"][r] for loop in mine], these, other_worlds))
+        got = [loop["rounds"][loop["chosen"]] for loop in mine]
+        row = _row(kind, CHOSEN, got, runs.get((kind, CHOSEN), []), other_worlds)
+        rows.append(row | {"rounds": [loop["chosen"] for loop in mine]})
     expert = list(table_runs.get(EXPERT, [])) + runs.get((EXPERT, 0), [])
     if expert:
         rows.append(
@@ -229,3 +233,19 @@ def dagger_rounds(
             }
         )
     return rows
+
+
+def _row(
+    kind: str, r: int | str, got: Sequence[dict[str, Any]], runs: Runs, other_worlds: Sequence[str]
+) -> dict[str, Any]:
+    """A report row of the loops' rounds `got` (one per seed) and their runs."""
+    return {
+        "controller": kind,
+        "round": r,
+        "frames_added": _mean([g["frames_added"] for g in got]),
+        "frames_total_added": _mean([g["frames_total_added"] for g in got]),
+        "takeover_share": _mean([g["takeover_share"] for g in got]),
+        "models": [g["model_id"] for g in got],
+        "val": [g["val"] for g in got],
+        "worlds": _by_world(runs, other_worlds),
+    }

@@ -10,7 +10,8 @@ Stages, each timed:
    the same poses as a reference;
 4. dagger (beyond the paper): from each seed's model of the `dagger_controllers`, a DAgger
    loop on the Train world (evaluation/dagger_stage.py); every round's model on the Test
-   world, the first and last rounds' models and the expert on the generated worlds;
+   world; each loop's model (its round that validated best on the Train world) from all of
+   Table I's poses; round 0's and each loop's model and the expert on the generated worlds;
 5. report: REPORT.md (Table I beside the paper's, the claim check with intervals and
    p-values, the DAgger rounds and their targets, figures, environment, timings) and
    results.json.
@@ -32,7 +33,13 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from rdlnav.evaluation.dagger_stage import DaggerPlan, dagger_rounds, evaluate_rounds, run_loops
+from rdlnav.evaluation.dagger_stage import (
+    CHOSEN,
+    DaggerPlan,
+    dagger_rounds,
+    evaluate_rounds,
+    run_loops,
+)
 from rdlnav.evaluation.executors import run_many
 from rdlnav.evaluation.figure import draw_trajectories
 from rdlnav.evaluation.progress import Count, Log, Tell
@@ -140,13 +147,13 @@ def reproduce(
             places = _Places(db=db, models=models_dir, worlds=worlds_dir, test=test_path)
             beyond = _dagger(cfg, models, by_controller, places, tell)
     with _timed(timings, "report"):
-        last_runs = beyond.pop("last_runs", {})
-        on_test = {k: [r for r in v if r["world"] == test_spec.name] for k, v in last_runs.items()}
+        after_runs = beyond.pop("after_runs", {})
+        on_test = {k: [r for r in v if r["world"] == test_spec.name] for k, v in after_runs.items()}
         figures = _figures(cfg, test_spec, by_controller | on_test, out)
         group = f"reproduce-{out.resolve().name}"
         if evaluations_dir is not None:
             _store(by_controller, models, cfg, test_spec.name, group, evaluations_dir, out)
-            _store_dagger(cfg, last_runs, group, evaluations_dir, worlds_dir)
+            _store_dagger(cfg, after_runs, group, evaluations_dir, worlds_dir)
     timings["total"] = round(time.perf_counter() - t_all, 1)
     doc = results_document(
         asdict(cfg),
@@ -282,8 +289,8 @@ def _dagger(
     cfg: ReproduceCfg, models: list[dict[str, Any]], table_runs: Runs, at: _Places, tell: Tell
 ) -> dict[str, Any]:
     """The DAgger loops and their models' runs: results.json's "dagger" rows (one per kind
-    and round, and the expert's), each loop's rounds, and the last rounds' Test-world runs
-    for their trajectory figures."""
+    and round, one per kind for its loops' chosen rounds, and the expert's), each loop's
+    rounds, and the chosen rounds' runs for their trajectory figures and evaluations."""
     plan = DaggerPlan(
         controllers=cfg.dagger_controllers,
         rounds=cfg.dagger_rounds,
@@ -317,7 +324,7 @@ def _dagger(
         "generated_world_names": names,
         "dagger_loops": loops,
         "dagger_runs": {f"{k}@{r}": [strip_path(x) for x in v] for (k, r), v in runs.items()},
-        "last_runs": {k + _DAGGER: runs[(k, cfg.dagger_rounds)] for k in cfg.dagger_controllers},
+        "after_runs": {k + _DAGGER: runs[(k, CHOSEN)] for k in cfg.dagger_controllers},
     }
 
 
@@ -340,11 +347,13 @@ def _figures(cfg: ReproduceCfg, spec: WorldSpec, by_controller: Runs, out: Path)
 
 
 def _name(cfg: ReproduceCfg, key: str) -> str:
-    """A figure's controller: its label, or "<label> after K DAgger rounds"."""
+    """A figure's controller: its label, or "<label> after DAgger (best of K rounds)"."""
     if not key.endswith(_DAGGER):
         return label(key)
     n = cfg.dagger_rounds
-    return f"{label(key.removesuffix(_DAGGER))} after {n} DAgger round" + "s" * (n > 1)
+    return (
+        f"{label(key.removesuffix(_DAGGER))} after DAgger (best of {n} round" + "s" * (n > 1) + ")"
+    )
 
 
 def _store(
@@ -379,16 +388,16 @@ def _store(
 
 
 def _store_dagger(
-    cfg: ReproduceCfg, last_runs: Runs, group: str, evaluations_dir: Path, worlds_dir: Path
+    cfg: ReproduceCfg, after_runs: Runs, group: str, evaluations_dir: Path, worlds_dir: Path
 ) -> None:
-    """One evaluation per DAgger kind: its last round's models on every world they drove,
+    """One evaluation per DAgger kind: its loops' chosen models on every world they drove,
     with a trajectory figure per world, for the evaluation page."""
     from rdlnav.evaluation.evaluate import write_evaluation
     from rdlnav.world import load_world_spec, resolve_world_path
 
     worlds = (cfg.test_world, *cfg.generated_worlds)
     specs = [load_world_spec(resolve_world_path(w, worlds_dir)) for w in worlds]
-    for key, runs in last_runs.items():
+    for key, runs in after_runs.items():
         record = evaluation_record(
             eval_id=f"{group}-{key}",
             model=f"{_name(cfg, key)} x{len(cfg.seeds)} seeds",

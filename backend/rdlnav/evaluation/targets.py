@@ -1,7 +1,8 @@
 """What RDL after DAgger is asked to reach, checked on a reproduction's results.
 
-The targets, for the paper's method after its last DAgger round, each a mean over its seeds'
-per-seed values (a seed's runs averaged first, as everywhere in the statistics):
+The targets, for the paper's method after DAgger (each seed's loop gives the round whose model
+validated best on the Train world), each a mean over its seeds' per-seed values (a seed's runs
+averaged first, as everywhere in the statistics):
 - on the Test world: at most 1.0 falls a run, no step too near the wall, at most 0.2 lost
   trajectories a run, fewer steps too far from the wall than twice the expert's, and the seeds'
   falls within a range of 3;
@@ -15,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from rdlnav.evaluation.dagger_stage import CHOSEN
 from rdlnav.evaluation.stats import seed_values
 from rdlnav.evaluation.table import EXPERT, label
 from rdlnav.learning.kinds import METHOD
@@ -82,12 +84,13 @@ def _test_checks(test: Sequence[Run], expert: Sequence[Run]) -> list[dict[str, A
 
 
 def dagger_targets(doc: Mapping[str, Any]) -> dict[str, Any] | None:
-    """The checks for the method after its last DAgger round; None without its loops."""
+    """The checks for the method after DAgger (its loops' chosen rounds); None without its
+    loops."""
     loops = [lp for lp in doc.get("dagger_loops", []) if lp["controller"] == METHOD]
     if not loops:
         return None
     last = loops[0]["rounds"][-1]["round"]
-    runs = doc["dagger_runs"].get(f"{METHOD}@{last}", [])
+    runs = doc["dagger_runs"].get(f"{METHOD}@{CHOSEN}", [])
     test_world = doc["config"]["test_world"]
     generated = set(doc.get("generated_world_names", ()))
     test = [r for r in runs if r["world"] == test_world]
@@ -98,7 +101,7 @@ def dagger_targets(doc: Mapping[str, Any]) -> dict[str, Any] | None:
         g = _mean(_values(gen, "falling"))
         name = f"generated worlds pooled: falls at most {FALLS_GENERATED:g} a run"
         checks.append(_check(name, g <= FALLS_GENERATED, f"{g:.2f} a run over {len(gen)} runs"))
-    added = max(lp["rounds"][-1]["frames_total_added"] for lp in loops)
+    added = max(lp["rounds"][lp["chosen"]]["frames_total_added"] for lp in loops)
     budget = MAX_EXTRA_SHARE * doc["data"]["demo_frames"]
     checks.append(
         _check(
@@ -108,7 +111,21 @@ def dagger_targets(doc: Mapping[str, Any]) -> dict[str, Any] | None:
         )
     )
     holds = all(c["holds"] for c in checks)
-    return {"controller": METHOD, "round": last, "checks": checks, "holds": holds}
+    chosen = [lp["chosen"] for lp in loops]
+    return {"controller": METHOD, "round": last, "chosen": chosen, "checks": checks, "holds": holds}
+
+
+def _chosen_line(targets: Mapping[str, Any]) -> list[str]:
+    """Which round each seed's loop gave (its best on the Train world's validation)."""
+    chosen = targets.get("chosen")
+    if not chosen:
+        return []
+    rounds = ", ".join(str(r) for r in chosen)
+    return [
+        f"Each seed's model is its loop's round that validated best on the Train world "
+        f"(rounds {rounds} for seeds in order); the Test and generated worlds only measure it.",
+        "",
+    ]
 
 
 def targets_section(targets: Mapping[str, Any] | None) -> list[str]:
@@ -120,6 +137,7 @@ def targets_section(targets: Mapping[str, Any] | None) -> list[str]:
         f"### {label(targets['controller'])} after DAgger ({_rounds(targets['round'])}): "
         "the targets",
         "",
+        *_chosen_line(targets),
         "| target | holds | measured |",
         "|---|---|---|",
     ]

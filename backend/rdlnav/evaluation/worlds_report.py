@@ -102,14 +102,33 @@ def _or_dash(value: float | None) -> str:
     return "–" if value is None else f"{value:.0f}"
 
 
+def _round_cell(row: Mapping[str, Any]) -> str:
+    """A row's round: its number, or for the chosen row the round each seed's loop gave."""
+    if row["round"] == "chosen":
+        return "best on validation (" + ", ".join(str(r) for r in row.get("rounds", [])) + ")"
+    return _or_dash(row["round"])
+
+
+def _val_cell(row: Mapping[str, Any]) -> str:
+    """The Train world's validation of a row's models: falls / too far, mean over seeds."""
+    vals = row.get("val") or []
+    if not vals:
+        return "–"
+    falls = sum(v["falling"] for v in vals) / len(vals)
+    far = sum(v["too_far_wall"] for v in vals) / len(vals)
+    return f"{falls:.1f} / {far:.0f}"
+
+
 def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
     """## Beyond the paper: DAgger rounds, their data and their failures on each world.
 
-    Each round: {"controller", "round", "frames_added", "takeover_share", "worlds": {world:
-    summary}} with a summary as `summarize` gives it.
+    Each round: {"controller", "round", "frames_added", "takeover_share", "val", "worlds":
+    {world: summary}} with a summary as `summarize` gives it; round "chosen" is each seed's
+    best round on the Train world's validation.
     """
     worlds = _worlds_of(rounds)
     head = "| controller | round | frames added | takeover share | "
+    head += "Train validation: falls / too far | "
     head += " | ".join(f"{w}: {ROWS[k].lower()}" for w in worlds for k in PAPER_ROWS) + " |"
     lines = [
         "",
@@ -117,16 +136,20 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
         "",
         "A DAgger round adds frames of the controller's own driving, labelled by the expert, "
         "and trains again. Frames added: in that round; takeover share: the share of the "
-        "round's driven steps in which the expert took over. Mean ± std over seeds [95% "
-        "bootstrap interval] per run.",
+        "round's driven steps in which the expert took over; Train validation: the round's "
+        "models alone on the Train world (falls and steps too far, a seed's run, mean over "
+        'seeds), which is what picks each seed\'s model. "best on validation" is, per seed, '
+        "the round whose validation was best (falls + lost trajectories + 10 x the share of "
+        "steps outside the wall band); its runs are the loops' result. Test and generated "
+        "worlds: mean ± std over seeds [95% bootstrap interval] per run.",
         "",
         head,
-        "|---|---|---|---|" + "---|" * (len(worlds) * len(PAPER_ROWS)),
+        "|---|---|---|---|---|" + "---|" * (len(worlds) * len(PAPER_ROWS)),
     ]
     for r in rounds:
         cells = [_summary_cell(r["worlds"].get(w), k) for w in worlds for k in PAPER_ROWS]
         lines.append(
-            f"| {label(r['controller'])} | {_or_dash(r['round'])} | {_or_dash(r['frames_added'])} "
-            f"| {percent(r.get('takeover_share'))} | " + " | ".join(cells) + " |"
+            f"| {label(r['controller'])} | {_round_cell(r)} | {_or_dash(r['frames_added'])} "
+            f"| {percent(r.get('takeover_share'))} | {_val_cell(r)} | " + " | ".join(cells) + " |"
         )
     return lines

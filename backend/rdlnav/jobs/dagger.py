@@ -25,7 +25,7 @@ def run_dagger_job(
     should_stop: StopCheck,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Run the loop the parameters describe; the job's metrics and its result (the rounds)."""
-    from rdlnav.learning.dagger import DaggerCfg, run_dagger
+    from rdlnav.learning.dagger import DaggerCfg, chosen_round, run_dagger
 
     known = {f.name for f in fields(DaggerCfg)}
     given = {k: params[k] for k in _CFG_KEYS if k in known and params.get(k) is not None}
@@ -46,11 +46,14 @@ def run_dagger_job(
         on_round=on_round,
         should_stop=should_stop,
     )
-    last = rows[-1]
+    # The loop's model is its best round on validation (chosen_round), not simply its last.
+    chosen = rows[chosen_round(rows)]
     metrics = {
         "rounds": cfg.rounds,
-        "frames_added": last["frames_total_added"],
-        "model_id": last["model_id"],
-        "val": {k: last["val"][k] for k in ("falling", "too_near_wall", "lost_trajectory")},
+        "frames_added": rows[-1]["frames_total_added"],
+        "chosen_round": chosen["round"],
+        "model_id": chosen["model_id"],
+        "val": {k: chosen["val"][k] for k in ("falling", "too_near_wall", "lost_trajectory")},
     }
-    return metrics, {"model_id": last["model_id"], "config": cfg.as_dict(), "rounds": rows}
+    result = {"model_id": chosen["model_id"], "chosen_round": chosen["round"], "rounds": rows}
+    return metrics, result | {"config": cfg.as_dict()}

@@ -37,12 +37,15 @@ from rdlnav.learning.kinds import ControllerKind
 from rdlnav.learning.progress import StopCheck, never
 from rdlnav.learning.registry import ModelRecord, load_record
 
-__all__ = ["MAX_EXTRA_FRAMES", "DaggerCfg", "run_dagger"]
+__all__ = ["MAX_EXTRA_FRAMES", "DaggerCfg", "chosen_round", "run_dagger", "val_score"]
 
 Mode = Literal["gated", "all"]
 Log = Callable[[str], None]
 OnRound = Callable[[dict[str, Any]], None]
 MAX_EXTRA_FRAMES = PAPER_FRAMES // 2  # the budget: at most half the demonstrations again
+# How rounds are compared on validation: a fall or a lost trajectory counts 1, and driving
+# outside the wall band (too near or too far) for a tenth of the validation steps counts 1.
+OUT_OF_BAND_WEIGHT = 10.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -175,7 +178,9 @@ class _Loop:
             models_dir=self.models_dir,
             should_stop=self.should_stop,
         )
-        row = _row(cfg, r, new, drive, self.frames_added) | {"val": self.validate(new)}
+        val = self.validate(new)
+        row = _row(cfg, r, new, drive, self.frames_added) | {"val": val}
+        row["val_score"] = round(val_score(val), 4)
         row["wall_s"] = round(time.perf_counter() - t0, 1)
         return new, row
 
@@ -253,6 +258,7 @@ def _round_zero(loop: _Loop, record: ModelRecord, wall_s: float) -> dict[str, An
         "val_mse": record.metrics.get("val_mse"),
         "val": loop.validate(record),
     }
+    row["val_score"] = round(val_score(row["val"]), 4)
     row["wall_s"] = round(wall_s + time.perf_counter() - t0, 1)
     return row
 
@@ -291,8 +297,27 @@ def summary_line(row: dict[str, Any]) -> str:
         f"round {row['round']}: {row['model_id']}: +{row['frames_added']} frames"
         f" ({row['driven_steps']} steps driven{took}); validation: falls {v['falling']}, "
         f"too near {v['too_near_wall']}, lost {v['lost_trajectory']}, too far "
-        f"{v['too_far_wall']} in {len(v['runs'])} x {v['steps']} steps; {row['wall_s']:.0f} s"
+        f"{v['too_far_wall']} in {len(v['runs'])} x {v['steps']} steps (score "
+        f"{val_score(v):.2f}); {row['wall_s']:.0f} s"
     )
+
+
+def val_score(val: dict[str, Any]) -> float:
+    """A round's validation as one number, lower is better: falls + lost trajectories +
+    OUT_OF_BAND_WEIGHT x the share of validation steps too near or too far from the wall."""
+    steps = val["steps"] * max(1, len(val["runs"]))
+    out_of_band = (val["too_near_wall"] + val["too_far_wall"]) / steps
+    return val["falling"] + val["lost_trajectory"] + OUT_OF_BAND_WEIGHT * out_of_band
+
+
+def chosen_round(rounds: list[dict[str, Any]]) -> int:
+    """The loop's result: the round (1..K) whose model validated best on the Train world
+    (`val_score`), the earliest of equals; the rounds' own models, not the Test world's runs,
+    decide. A loop of round 0 alone has no DAgger model: 0."""
+    later = [r for r in rounds if r["round"] >= 1]
+    if not later:
+        return 0
+    return min(later, key=lambda r: (val_score(r["val"]), r["round"]))["round"]
 
 
 def _ranges(ids: list[int]) -> tuple[tuple[int, int], ...]:
