@@ -46,8 +46,8 @@ class DaggerPlan:
     eval_steps: int
     epochs: int | None
     test_world: str  # a world file path
-    test_starts: int  # the last round's start poses per seed on the Test world (as Table I's)
-    other_worlds: tuple[str, ...]  # generated world names, measured at round 0 and the last
+    test_starts: int  # a loop's chosen model's start poses per seed on Test (as Table I's)
+    other_worlds: tuple[str, ...]  # generated world names: round 0 and the chosen round
 
 
 def _loop(
