@@ -31,6 +31,9 @@ def test_a_dagger_job_reports_each_round(app_client: TestClient) -> None:
     assert [row["round"] for row in rounds] == [0, 1] and job["progress"] == 1.0
     assert rounds[1]["frames_added"] == 20 and job["metrics"]["frames_added"] == 20
     assert job["result"]["config"]["run_tag"] == f"dagger:job-{job['id']}"
+    # One round: it is the loop's model (the best of rounds 1..K on validation).
+    assert job["result"]["chosen_round"] == 1 == job["metrics"]["chosen_round"]
+    assert job["result"]["model_id"] == rounds[1]["model_id"]
     with app_client.stream("GET", f"/api/jobs/{job['id']}/events") as events:
         body = "".join(events.iter_text())
     rows = [

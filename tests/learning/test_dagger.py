@@ -101,3 +101,26 @@ def test_a_base_model_of_another_kind_is_refused(demos) -> None:  # noqa: ANN001
             worlds_dir=folder,
             base_model=other.id,
         )
+
+
+def _val(falls: int, far: int, *, near: int = 0, lost: int = 0, steps: int = 100) -> dict:
+    run = {"falling": falls, "too_near_wall": near, "lost_trajectory": lost, "too_far_wall": far}
+    return {"runs": [run], "steps": steps, **run}
+
+
+def test_the_loops_model_is_its_round_that_validated_best() -> None:
+    from rdlnav.learning.dagger import chosen_round, val_score
+
+    # 10 steps of 100 outside the band cost as much as one fall.
+    assert val_score(_val(1, 0)) == val_score(_val(0, 5, near=5)) == 1.0
+    assert val_score(_val(0, 0, lost=2)) == 2.0
+    rounds = [
+        {"round": 0, "val": _val(0, 0)},  # round 0 is the starting model, never the result
+        {"round": 1, "val": _val(0, 30)},
+        {"round": 2, "val": _val(1, 0)},
+        {"round": 3, "val": _val(0, 90)},
+    ]
+    assert chosen_round(rounds) == 2  # 1.0 against round 1's 3.0 and round 3's 9.0
+    rounds[1]["val"] = _val(1, 0)
+    assert chosen_round(rounds) == 1  # equal scores: the earlier round, with fewer frames
+    assert chosen_round(rounds[:1]) == 0
