@@ -63,8 +63,10 @@ def results_block(doc: Mapping[str, Any]) -> str:
     if doc.get("dagger"):
         lines += [
             "Beyond the paper, DAgger from each seed's model (mean ± std over seeds; round 0 is "
-            'the Table I model; "best on validation" is each seed\'s round that drove best on '
-            "the Train world, the loops' result; the generated worlds are "
+            f"the Table I model; rounds 1 to {doc['config']['dagger_rounds']} drive the Test "
+            "world from one start pose per seed; "
+            '"best on validation" is each seed\'s round that drove best on the Train world, '
+            "the loops' result, from both of Table I's poses; the generated worlds are "
             + ", ".join(f"`{w}`" for w in doc["config"]["generated_worlds"])
             + ", pooled):",
             "",

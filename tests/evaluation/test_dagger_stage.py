@@ -63,8 +63,8 @@ def test_each_round_drives_where_the_report_needs_it() -> None:
         ((("rdl", 0),), "/m/m1-0", "gen:2", 1),
         ((one, chosen), "/m/m1-1", "/w/test.toml", 1),  # the chosen round counts twice
         ((chosen,), "/m/m1-1", "/w/test.toml", 3),  # Table I's second pose: the chosen only
-        ((one, chosen), "/m/m1-1", "gen:1", 1),
-        ((one, chosen), "/m/m1-1", "gen:2", 1),
+        ((chosen,), "/m/m1-1", "gen:1", 1),  # other worlds: the chosen row only
+        ((chosen,), "/m/m1-1", "gen:2", 1),
         ((("rdl", 2),), "/m/m1-2", "/w/test.toml", 1),  # a round not chosen: Test only
     ]
     last = [p for p in places if p[1].startswith("/m/m0-2")]  # seed 0 chose its last round
@@ -92,6 +92,7 @@ def test_rows_average_the_seeds_and_pool_the_generated_worlds() -> None:
     zero, one, chosen, expert = rows
     # Each seed's chosen round: seed 0's runs average 1, seed 1's (3 + 5) / 2 = 4.
     assert chosen["rounds"] == [1, 1] and chosen["models"] == ["m0-1", "m1-1"]
+    assert chosen["frames_added"] == 5.0  # all the frames its rounds added, mean over seeds
     assert chosen["worlds"]["test"]["mean"]["failures"]["falling"] == 2.5
     assert [v["falling"] for v in chosen["val"]] == [1, 1]
     assert zero["worlds"]["test"]["mean"]["failures"]["falling"] == 6.0  # Table I's runs

@@ -67,7 +67,9 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert loop0["chosen"] == 1 and doc["dagger"][2]["rounds"] == [1, 1]  # one round: it
     assert set(doc["dagger"][2]["worlds"]) == {"test", "gen-101"}
     assert len(doc["dagger_runs"]["rdl@chosen"]) == 4  # per seed: the Test world and gen-101
-    assert doc["dagger_runs"]["rdl@1"] == doc["dagger_runs"]["rdl@chosen"]
+    # Round 1's row: its Test-world runs only, the same runs as the chosen row's there.
+    on_test = [r for r in doc["dagger_runs"]["rdl@chosen"] if r["world"] == "test"]
+    assert doc["dagger_runs"]["rdl@1"] == on_test and len(on_test) == 2
     assert doc["dagger_targets"]["controller"] == "rdl"
     assert "## Beyond the paper: DAgger" in report
     assert (out / doc["figures"]["rdl-dagger"]).read_bytes()[:4] == b"\x89PNG"

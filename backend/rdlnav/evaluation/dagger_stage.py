@@ -121,8 +121,9 @@ def _round_specs(
     """Where each round's model drives, seed s from start pose s as in Table I: rounds 1..K on
     the Test world; the loop's chosen round also from Table I's further poses
     s + j * len(seeds), and on every other world, as round 0 and the expert are. Beside each
-    spec, the (kind, round) rows it counts for: a chosen round's runs count for its round and
-    for (kind, CHOSEN); the expert's are (EXPERT, 0)."""
+    spec, the (kind, round) rows it counts for: the chosen round's Test run from pose s counts
+    for its round and for (kind, CHOSEN), its other runs for (kind, CHOSEN) alone; the
+    expert's are (EXPERT, 0)."""
     specs: list[RunSpec] = []
     owners: list[tuple[Owner, ...]] = []
 
@@ -150,8 +151,11 @@ def _round_specs(
             if r == chosen:
                 more = [(plan.test_world, s + j * len(seeds)) for j in range(1, plan.test_starts)]
                 add(model, ((kind, CHOSEN),), s, more)
+            # Other worlds: round 0 and the chosen round only, so a round's row never mixes
+            # in the seeds that chose it.
             if r == 0 or r == chosen:
-                add(model, both, s, [(w, s) for w in plan.other_worlds])
+                only = ((kind, CHOSEN),) if r == chosen else ((kind, 0),)
+                add(model, only, s, [(w, s) for w in plan.other_worlds])
     for s in seeds:
         add(EXPERT, ((EXPERT, 0),), s, [(w, s) for w in plan.other_worlds])
     return specs, owners
@@ -220,6 +224,8 @@ def dagger_rounds(
             rows.append(_row(kind, r, [loop["rounds"][r] for loop in mine], these, other_worlds))
         got = [loop["rounds"][loop["chosen"]] for loop in mine]
         row = _row(kind, CHOSEN, got, runs.get((kind, CHOSEN), []), other_worlds)
+        # A chosen model was trained on every frame of its rounds: those are its frames added.
+        row["frames_added"] = row["frames_total_added"]
         rows.append(row | {"rounds": [loop["chosen"] for loop in mine]})
     expert = list(table_runs.get(EXPERT, [])) + runs.get((EXPERT, 0), [])
     if expert:

@@ -135,7 +135,8 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
         "## Beyond the paper: DAgger",
         "",
         "A DAgger round adds frames of the controller's own driving, labelled by the expert, "
-        "and trains again. Frames added: in that round; takeover share: the share of the "
+        "and trains again. Frames added: in that round (for \"best on validation\", in all "
+        "the rounds up to the chosen one); takeover share: the share of the "
         "round's driven steps in which the expert took over; Train validation: the round's "
         "models alone on the Train world (falls and steps too far, a seed's run, mean over "
         'seeds), which is what picks each seed\'s model. "best on validation" is, per seed, '
