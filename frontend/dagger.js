@@ -51,6 +51,7 @@ const data = roundChart($("dg-data-chart"), [
 
 let rows = [];
 let source = null;
+let chosen = null;  // the round a finished job chose: its best on validation, the loop's model
 
 function render() {
   failures.set(rows, [(r) => r.val.falling, (r) => r.val.too_near_wall]);
@@ -59,7 +60,10 @@ function render() {
   table.replaceChildren(...rows.map((r) => {
     const tr = el("tr");
     const share = r.takeover_share === null ? "–" : `${(100 * r.takeover_share).toFixed(1)}%`;
-    for (const v of [r.round, r.model_id, r.frames_added, share, r.val.falling, r.val.too_near_wall, r.val.lost_trajectory, r.val.too_far_wall]) tr.appendChild(el("td", String(v)));
+    const best = r.round === chosen;
+    tr.classList.toggle("chosen", best);
+    if (best) tr.title = "the loop's model: its round that validated best";
+    for (const v of [best ? `${r.round} (best)` : r.round, r.model_id, r.frames_added, share, r.val.falling, r.val.too_near_wall, r.val.lost_trajectory, r.val.too_far_wall]) tr.appendChild(el("td", String(v)));
     return tr;
   }));
 }
@@ -80,6 +84,7 @@ export function daggerResult(job, box) {
 function follow(id) {
   if (source) source.close();
   rows = [];
+  chosen = null;
   render();
   $("dg-job").textContent = `job ${id}`;
   source = new EventSource(`/api/jobs/${id}/events`);
@@ -90,6 +95,8 @@ function follow(id) {
   source.addEventListener("job", (ev) => {
     const job = JSON.parse(ev.data);
     $("dg-job").textContent = `job ${id} · ${job.status} · ${Math.round(100 * job.progress)}%${job.error ? ` · ${job.error}` : ""}`;
+    const best = job.result?.chosen_round;
+    if (best !== undefined && best !== chosen) { chosen = best; render(); }
     if (!active(job)) source.close();
   });
 }

@@ -37,10 +37,12 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
             page.wait_for_function(
                 "document.querySelector('#dg-job').textContent.includes('succeeded')"
             )
+            # Once the job is done, the round it chose (its best on validation) is marked.
+            page.wait_for_function("document.querySelector('#dg-rounds tr.chosen') !== null")
             cells = page.eval_on_selector_all(
                 "#dg-rounds tr", "trs => trs.map(tr => [...tr.cells].map(td => td.textContent))"
             )
-            assert [c[0] for c in cells] == ["0", "1"] and cells[1][2] == "20"
+            assert [c[0] for c in cells] == ["0", "1 (best)"] and cells[1][2] == "20"
             for fig in ("dg-val-chart", "dg-data-chart"):
                 assert page.eval_on_selector(f"#{fig}", "f => !f.hidden")
             legend = page.eval_on_selector_all(
@@ -51,6 +53,7 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
             page.wait_for_function(
                 "document.querySelector('#result').textContent.includes('1 rounds, 20 frames')"
             )
+            assert "best on validation: round 1" in page.inner_text("#result")
             browser.close()
     finally:
         proc.terminate()
