@@ -22,7 +22,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from rdlnav.learning.dagger import val_score
+from rdlnav.evaluation.dagger_stage import CHOSEN
+from rdlnav.learning.dagger import OUT_OF_BAND_WEIGHT, val_score
 from rdlnav.learning.kinds import KINDS, METHOD, PAPER_KINDS
 from rdlnav.learning.registry import load_record
 
@@ -96,7 +97,7 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
     """The card of a DAgger model: how it was made, its rounds, and its runs."""
     chosen = loop["rounds"][loop["chosen"]]
     seed, model_id, n = loop["seed"], chosen["model_id"], loop["rounds"][-1]["round"]
-    runs = doc["dagger_runs"][f"{METHOD}@chosen"]
+    runs = doc["dagger_runs"][f"{METHOD}@{CHOSEN}"]
     cfg, data = doc["config"], doc["data"]
     lines = [
         f"# {KINDS[METHOD].label} ({METHOD}) after DAgger (round {chosen['round']}), seed {seed}",
@@ -107,9 +108,10 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
         f"({_MODES[cfg['dagger_mode']]}; {cfg['dagger_frames_per_round']} driven steps a round), "
         "each round trained again on the demonstrations and every frame the rounds added. "
         f"This is round {chosen['round']}'s model, the round of its loop that validated best "
-        "on the Train world (falls + lost trajectories + 10 x the share of steps outside the "
-        "wall band). Shipped by `scripts/ship_models.py`: of the 5 seeds' loops, the one whose "
-        "model validated best by the same score (never chosen by Test numbers).",
+        f"on the Train world (falls + lost trajectories + {OUT_OF_BAND_WEIGHT:g} x the share of "
+        "steps outside the wall band). Shipped by `scripts/ship_models.py`: of the 5 seeds' "
+        "loops, the one whose model validated best by the same score (never chosen by Test "
+        "numbers).",
         "",
         "| round | frames added | takeover share | Train-world validation: falls, too far |",
         "|---|---|---|---|",

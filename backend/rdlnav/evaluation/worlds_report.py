@@ -5,9 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from rdlnav.evaluation.dagger_stage import CHOSEN
 from rdlnav.evaluation.stats import percent
 from rdlnav.evaluation.table import ROWS, UNITS, label
 from rdlnav.evaluation.worlds import POOLED
+from rdlnav.learning.dagger import OUT_OF_BAND_WEIGHT
 
 __all__ = ["PAPER_ROWS", "dagger_section", "mean_cell", "worlds_section"]
 
@@ -104,7 +106,7 @@ def _or_dash(value: float | None) -> str:
 
 def _round_cell(row: Mapping[str, Any]) -> str:
     """A row's round: its number, or for the chosen row the round each seed's loop gave."""
-    if row["round"] == "chosen":
+    if row["round"] == CHOSEN:
         return "best on validation (" + ", ".join(str(r) for r in row.get("rounds", [])) + ")"
     return _or_dash(row["round"])
 
@@ -140,7 +142,8 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
         "round's driven steps in which the expert took over; Train validation: the round's "
         "models alone on the Train world (falls and steps too far, a seed's run, mean over "
         'seeds), which is what picks each seed\'s model. "best on validation" is, per seed, '
-        "the round whose validation was best (falls + lost trajectories + 10 x the share of "
+        "the round whose validation was best (falls + lost trajectories + "
+        f"{OUT_OF_BAND_WEIGHT:g} x the share of "
         "steps outside the wall band); its runs are the loops' result. Test and generated "
         "worlds: mean ± std over seeds [95% bootstrap interval] per run.",
         "",

@@ -37,7 +37,14 @@ from rdlnav.learning.kinds import ControllerKind
 from rdlnav.learning.progress import StopCheck, never
 from rdlnav.learning.registry import ModelRecord, load_record
 
-__all__ = ["MAX_EXTRA_FRAMES", "DaggerCfg", "chosen_round", "run_dagger", "val_score"]
+__all__ = [
+    "MAX_EXTRA_FRAMES",
+    "OUT_OF_BAND_WEIGHT",
+    "DaggerCfg",
+    "chosen_round",
+    "run_dagger",
+    "val_score",
+]
 
 Mode = Literal["gated", "all"]
 Log = Callable[[str], None]
