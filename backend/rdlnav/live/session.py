@@ -84,6 +84,10 @@ class LiveSession:
         self.alive = False
         self.tick_overruns = 0
         self._listeners: list[Callable[[], None]] = []
+        # Held while listeners run, so that once a remover returns its listener is never
+        # called again (not even by a publish that was already under way). Reentrant: a
+        # listener may remove itself.
+        self._listeners_lock = threading.RLock()
 
     @property
     def world(self) -> BuiltWorld | None:
@@ -132,10 +136,12 @@ class LiveSession:
         It must return at once (hand the news to another thread); an exception it raises is
         logged and does not stop the simulation.
         """
-        self._listeners = [*self._listeners, listener]  # swapped whole: the thread reads it
+        with self._listeners_lock:
+            self._listeners = [*self._listeners, listener]
 
         def remove() -> None:
-            self._listeners = [f for f in self._listeners if f is not listener]
+            with self._listeners_lock:
+                self._listeners = [f for f in self._listeners if f is not listener]
 
         return remove
 
@@ -385,11 +391,14 @@ class LiveSession:
             recordings=self.recordings,
             error=self._error,
         )
-        for listener in self._listeners:
-            try:
-                listener()
-            except Exception:  # noqa: BLE001 (a listener must not stop the simulation)
-                log.exception("publish listener failed")
+        with self._listeners_lock:
+            for listener in self._listeners:
+                if listener not in self._listeners:
+                    continue  # removed by an earlier listener of this publish
+                try:
+                    listener()
+                except Exception:  # noqa: BLE001 (a listener must not stop the simulation)
+                    log.exception("publish listener failed")
 
 
 def _reply(command: cmd.Command, *, result: Any = None, error: BaseException | None = None) -> None:
