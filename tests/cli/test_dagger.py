@@ -58,3 +58,15 @@ def test_a_line_per_round_and_bad_flags(loops: list[Any], capsys) -> None:  # no
         main(["dagger", "--mode", "sometimes"])
     with pytest.raises(SystemExit):
         main(["dagger", "--rounds", "0"])
+
+
+def test_worlds_flags_give_the_drive_and_validation_worlds(loops: list[Any]) -> None:
+    argv = ["dagger", "--worlds", "train,gen:201,gen:202", "--val-worlds", "train,gen:211"]
+    assert main([*argv, "--val-starts", "1,4"]) == 0
+    ((cfg, _),) = loops
+    assert cfg.drive_worlds == ("train", "gen:201", "gen:202")
+    assert (cfg.val_worlds, cfg.val_starts) == (("train", "gen:211"), (1, 4))
+    with pytest.raises(SystemExit):
+        main(["dagger", "--worlds", "train,,gen:1"])
+    with pytest.raises(SystemExit):
+        main(["dagger", "--val-starts", "1,x"])

@@ -83,6 +83,35 @@ def test_plain_dagger_adds_every_frame_and_the_same_seed_gives_the_same_numbers(
     assert len(tagged) == 4 and all(e.tags[0] == "relabelled" for e in tagged)
 
 
+def test_rounds_drive_the_drive_worlds_in_turn_and_validate_on_every_validation_world(
+    demos,  # noqa: ANN001
+) -> None:
+    from tests.conftest import TINY_WORLD
+
+    folder, _ = demos
+    (folder / "other.toml").write_text(
+        TINY_WORLD.format(extra_terrain="").replace('name = "tiny"', 'name = "other"')
+    )
+    cfg = DaggerCfg(
+        controller="mlp", rounds=3, frames_per_round=15, episode_steps=15, mode="all",
+        world="tiny", more_worlds=("other",), val_worlds=("other", "tiny"), epochs=1,
+        val_starts=(0, 1), val_steps=10, run="turns",
+    )
+    rows = run_dagger(cfg, db=folder / "d.db", models_dir=folder / "m", worlds_dir=folder)
+    assert [r["world"] for r in rows] == [None, "tiny", "other", "tiny"]
+    for row in rows:
+        val = row["val"]
+        assert [(r["world"], r["start"]) for r in val["runs"]] == [
+            ("other", 0), ("other", 1), ("tiny", 0), ("tiny", 1)
+        ]
+        for key in ("falling", "too_near_wall", "lost_trajectory", "too_far_wall"):
+            assert val[key] == sum(r[key] for r in val["runs"])
+    with Session(make_engine(folder / "d.db")) as s:
+        worlds = [e.world for e in s.exec(select(Episode).order_by(Episode.id)).all()
+                  if "dagger:turns" in (e.tags or [])]
+    assert worlds == ["tiny", "other", "tiny"]
+
+
 def test_a_base_model_of_another_kind_is_refused(demos) -> None:  # noqa: ANN001
     from rdlnav.learning import ModelError, TrainCfg, train
 

@@ -22,11 +22,32 @@ __all__ = [
     "driver",
     "fail",
     "positive_int",
+    "start_poses",
+    "world_names",
 ]
 
 EXIT_BAD_INPUT = 2
 DB_HELP = "SQLite file or database URL (default RDLNAV_DATABASE_URL, else datasets/rdlnav.db)"
 WORLD_HELP = "a world name in worlds/ (train, test), gen:N (generated world N) or a world file"
+
+
+def world_names(text: str) -> list[str]:
+    """An argparse type: comma-separated world names or files, none empty."""
+    names = [t.strip() for t in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"an empty world name in {text!r}")
+    return names
+
+
+def start_poses(text: str) -> list[int]:
+    """An argparse type: comma-separated start pose indices (0 or more)."""
+    try:
+        starts = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"start poses are integers: {text!r}") from None
+    if any(s < 0 for s in starts):
+        raise argparse.ArgumentTypeError(f"start poses are indices from 0: {text!r}")
+    return starts
 
 
 def positive_int(text: str) -> int:

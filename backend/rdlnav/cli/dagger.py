@@ -1,4 +1,5 @@
-"""`rdlnav dagger`: learning from the expert's takeovers, round by round, on the Train world."""
+"""`rdlnav dagger`: learning from the expert's takeovers, round by round, on the Train world
+(or on several worlds in turn)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,15 @@ import json
 import sys
 from typing import Any
 
-from rdlnav.cli.args import add_db, add_json, database, positive_int
+from rdlnav.cli.args import (
+    WORLD_HELP,
+    add_db,
+    add_json,
+    database,
+    positive_int,
+    start_poses,
+    world_names,
+)
 from rdlnav.cli.progress import Progress
 from rdlnav.learning.kinds import CONTROLLER_KINDS, METHOD
 
@@ -31,10 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "dagger",
         help="retrain a model on the expert's takeovers while it drives (DAgger)",
-        description="Round r: the model drives the Train world watched by the expert, the "
+        description="Round r: the model drives the Train world (or the r-th of --worlds) "
+        "watched by the expert, the "
         "takeovers (gated) or every frame (all) are recorded with the expert's labels, the "
-        "model is retrained on the demonstrations plus them and evaluated alone on the Train "
-        "world's validation start poses.",
+        "model is retrained on the demonstrations plus them and evaluated alone from the "
+        "validation start poses of the validation worlds (default: the Train world).",
     )
     p.add_argument("--controller", choices=CONTROLLER_KINDS, default=METHOD)
     # Unset values take DaggerCfg's defaults (3 rounds of 940 steps, gated, seed 0, train).
@@ -50,7 +60,28 @@ def register(sub: argparse._SubParsersAction) -> None:
         "all: plain DAgger, the expert labels every frame the model visits",
     )
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--world", default=None)
+    p.add_argument("--world", default=None, help=f"the world the rounds drive: {WORLD_HELP}")
+    p.add_argument(
+        "--worlds",
+        type=world_names,
+        default=None,
+        help="several drive worlds, comma-separated (train,gen:201): round r drives the r-th, "
+        "in turn (replaces --world)",
+    )
+    p.add_argument(
+        "--val-worlds",
+        type=world_names,
+        default=None,
+        help="the worlds every round is validated on, comma-separated (default: the first "
+        "drive world)",
+    )
+    p.add_argument(
+        "--val-starts",
+        type=start_poses,
+        default=None,
+        help="validation start poses, comma-separated (default 1,3,5): one run from each on "
+        "every validation world",
+    )
     p.add_argument("--episode-steps", type=positive_int, default=None)
     p.add_argument("--epochs", type=positive_int, default=None, help="the controller's epochs")
     p.add_argument("--val-steps", type=positive_int, default=None, help="each validation run's")
@@ -69,6 +100,12 @@ def _dagger(args: argparse.Namespace) -> int:
     from rdlnav.settings import get_settings
 
     given = {k: getattr(args, k) for k in _CFG_ARGS if getattr(args, k) is not None}
+    if args.worlds:
+        given |= {"world": args.worlds[0], "more_worlds": tuple(args.worlds[1:])}
+    if args.val_worlds:
+        given["val_worlds"] = tuple(args.val_worlds)
+    if args.val_starts:
+        given["val_starts"] = tuple(args.val_starts)
     cfg = DaggerCfg(controller=args.controller, **given)
     settings = get_settings()
     bar = Progress("dagger", cfg.rounds + 1, unit="rounds")

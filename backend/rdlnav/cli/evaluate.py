@@ -9,7 +9,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rdlnav.cli.args import add_json, add_mode, add_world, fail, positive_int
+from rdlnav.cli.args import (
+    add_json,
+    add_mode,
+    add_world,
+    fail,
+    positive_int,
+    start_poses,
+    world_names,
+)
 from rdlnav.cli.progress import Progress, StageBars
 
 __all__ = ["register"]
@@ -22,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_world(ev, default="test")
     ev.add_argument(
         "--worlds",
-        type=_names,
+        type=world_names,
         default=None,
         help="several worlds, comma-separated (test,gen:101): the runs on each (replaces --world)",
     )
@@ -31,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--seed", type=int, default=0, help="run i starts at start pose seed+i")
     ev.add_argument(
         "--starts",
-        type=_starts,
+        type=start_poses,
         default=None,
         help="start poses, comma-separated (0,1): one run from each on every world "
         "(replaces --runs)",
@@ -55,23 +63,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     rp.set_defaults(func=_reproduce)
 
 
-def _names(text: str) -> list[str]:
-    """An argparse type: comma-separated world names or files, none empty."""
-    names = [t.strip() for t in text.split(",")]
-    if not all(names):
-        raise argparse.ArgumentTypeError(f"an empty world name in {text!r}")
-    return names
-
-
-def _starts(text: str) -> list[int]:
-    """An argparse type: comma-separated start pose indices (0 or more)."""
-    try:
-        starts = [int(t) for t in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"start poses are integers: {text!r}") from None
-    if any(s < 0 for s in starts):
-        raise argparse.ArgumentTypeError(f"start poses are indices from 0: {text!r}")
-    return starts
 
 
 def _run_line(run: dict[str, Any]) -> str:

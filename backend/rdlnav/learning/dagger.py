@@ -1,7 +1,8 @@
 """Learning from takeovers (DAgger), headless.
 
-Round r (1..K): the current model drives the Train world for `frames_per_round` steps, in
-episodes of `episode_steps` from the drive start poses, while the noiseless expert watches.
+Round r (1..K): the current model drives the Train world (or, given more drive worlds, the
+r-th of them in turn) for `frames_per_round` steps, in episodes of `episode_steps` from the
+drive start poses, while the noiseless expert watches.
 - mode "gated" (gated DAgger, as a person taking over on the drive page): the takeover gate
   (control/takeover.py) lets the expert drive where the model is about to fail; each takeover
   is recorded as its own episode, labelled with the expert's commands;
@@ -9,8 +10,9 @@ episodes of `episode_steps` from the drive start poses, while the noiseless expe
   with the expert's command as its label.
 Then the model is retrained (same kind, seed, output mode and frozen autoencoder) on the
 demonstrations plus every episode the loop has recorded so far, and evaluated alone, without
-the gate, on the Train world's validation start poses. Round 0 is the model the loop starts
-from, evaluated the same way. Nothing here looks at the Test world.
+the gate, from the validation start poses of the validation worlds (default: the Train world
+alone). Round 0 is the model the loop starts from, evaluated the same way. Nothing here looks
+at the Test world.
 
 Loops tag their episodes "dagger:<run>", so loops writing to the same database never train
 on each other's data. They may share one SQLite file: it runs in WAL mode with a busy timeout,
@@ -30,7 +32,7 @@ from sqlalchemy import Engine
 from rdlnav.control import TakeoverCfg
 from rdlnav.data import Recorder, make_engine
 from rdlnav.learning.config import TrainCfg
-from rdlnav.learning.dagger_drive import drive_watched, validate
+from rdlnav.learning.dagger_drive import VAL_KEYS, drive_watched, validate
 from rdlnav.learning.dataset import EpisodeSelector, parse_selector, select_episode_ids
 from rdlnav.learning.guardrails import PAPER_FRAMES
 from rdlnav.learning.kinds import ControllerKind
@@ -66,6 +68,10 @@ class DaggerCfg:
     mode: Mode = "gated"
     seed: int = 0
     world: str = "train"
+    # Drive worlds beyond `world`: round r drives (world, *more_worlds)[(r - 1) % n].
+    more_worlds: tuple[str, ...] = ()
+    # The worlds every round is validated on, each from every val start pose; () is `world`.
+    val_worlds: tuple[str, ...] = ()
     episode_steps: int = 470
     epochs: int | None = None  # None: the controller's own default (nets.py)
     drive_starts: tuple[int, ...] = (0, 2, 4, 6)
@@ -73,6 +79,11 @@ class DaggerCfg:
     val_steps: int = 1800
     run: str | None = None  # the loop's tag is "dagger:<run>"; None: kind-mode-s<seed>
     takeover: TakeoverCfg = field(default_factory=TakeoverCfg)
+
+    @property
+    def drive_worlds(self) -> tuple[str, ...]:
+        """The worlds the rounds drive in turn: `world`, then `more_worlds`."""
+        return (self.world, *self.more_worlds)
 
     @property
     def run_tag(self) -> str:
@@ -111,7 +122,8 @@ def run_dagger(
     say = log or (lambda _m: None)
     engine = make_engine(db)
     try:
-        world = load_world(cfg.world, worlds_dir=worlds_dir)
+        drive_worlds = [load_world(w, worlds_dir=worlds_dir) for w in cfg.drive_worlds]
+        val_worlds = [load_world(w, worlds_dir=worlds_dir) for w in cfg.val_worlds or (cfg.world,)]
         demo_ids = select_episode_ids(engine, parse_selector(demos))
         if not demo_ids:
             from rdlnav.learning.guardrails import NoEpisodes
@@ -121,7 +133,8 @@ def run_dagger(
         record = _start_model(cfg, engine, models_dir, base_model, demos, say)
         loop = _Loop(
             cfg=cfg,
-            world=world,
+            drive_worlds=drive_worlds,
+            val_worlds=val_worlds,
             engine=engine,
             models_dir=models_dir,
             demo_ids=demo_ids,
@@ -145,7 +158,8 @@ class _Loop:
     """What the rounds of one loop share, and what they have recorded so far."""
 
     cfg: DaggerCfg
-    world: Any
+    drive_worlds: list[Any]
+    val_worlds: list[Any]
     engine: Engine
     models_dir: Path
     demo_ids: list[int]
@@ -161,9 +175,13 @@ class _Loop:
         from rdlnav.learning.training import train
 
         cfg, t0 = self.cfg, time.perf_counter()
-        self.say(f"round {r}: {record.id} drives {cfg.frames_per_round} steps ({cfg.mode})")
+        world = self.drive_worlds[(r - 1) % len(self.drive_worlds)]
+        self.say(
+            f"round {r}: {record.id} drives {cfg.frames_per_round} steps on "
+            f"{world.spec.name} ({cfg.mode})"
+        )
         drive = drive_watched(
-            self.world,
+            world,
             lambda: _controller(record),
             recorder=Recorder(self.engine),
             steps=cfg.frames_per_round,
@@ -186,20 +204,33 @@ class _Loop:
             should_stop=self.should_stop,
         )
         val = self.validate(new)
-        row = _row(cfg, r, new, drive, self.frames_added) | {"val": val}
+        row = _row(cfg, r, new, drive, self.frames_added) | {"world": world.spec.name, "val": val}
         row["val_score"] = round(val_score(val), 4)
         row["wall_s"] = round(time.perf_counter() - t0, 1)
         return new, row
 
     def validate(self, record: ModelRecord) -> dict[str, Any]:
-        """The model alone, without the gate, from the validation start poses."""
-        return validate(
-            self.world,
-            lambda: _controller(record),
-            starts=list(self.cfg.val_starts),
-            steps=self.cfg.val_steps,
-            should_stop=self.should_stop,
-        )
+        """The model alone, without the gate, from the validation start poses of each
+        validation world: every run (with its world's name) and the totals over all."""
+        parts = [
+            validate(
+                world,
+                lambda: _controller(record),
+                starts=list(self.cfg.val_starts),
+                steps=self.cfg.val_steps,
+                should_stop=self.should_stop,
+            )
+            for world in self.val_worlds
+        ]
+        if len(parts) == 1:
+            return parts[0]
+        runs = [
+            {"world": world.spec.name} | run
+            for world, part in zip(self.val_worlds, parts, strict=True)
+            for run in part["runs"]
+        ]
+        totals = {k: sum(part[k] for part in parts) for k in VAL_KEYS}
+        return {"runs": runs, "steps": self.cfg.val_steps, **totals}
 
 
 def _check(cfg: DaggerCfg) -> None:
@@ -254,6 +285,7 @@ def _round_zero(loop: _Loop, record: ModelRecord, wall_s: float) -> dict[str, An
     row = {
         "round": 0,
         "model_id": record.id,
+        "world": None,
         "frames_added": 0,
         "frames_total_added": 0,
         "episodes_added": 0,
