@@ -64,6 +64,7 @@ function render() {
     tr.classList.toggle("chosen", best);
     if (best) tr.title = "the loop's model: its round that validated best";
     for (const v of [best ? `${r.round} (best)` : r.round, r.model_id, r.frames_added, share, r.val.falling, r.val.too_near_wall, r.val.lost_trajectory, r.val.too_far_wall]) tr.appendChild(el("td", String(v)));
+    tr.children[1].className = "model-id";  // a long id wraps instead of widening the table
     return tr;
   }));
 }

@@ -58,3 +58,17 @@ def test_install_copies_once_and_keeps_a_users_own(tmp_path: Path) -> None:
     shutil.rmtree(models / copied[1])
     assert install_shipped(models, SHIPPED) == [copied[1]]
     assert mine.read_text().endswith("}") and '"shipped": true ' in mine.read_text()
+
+
+def test_install_unmarks_the_models_an_older_version_shipped(tmp_path: Path) -> None:
+    models, older = tmp_path / "models", tmp_path / "older"
+    current = list_models(SHIPPED)
+    shutil.copytree(current[0].path, older / "rdl-20200101-000000-abcdef")
+    old = older / "rdl-20200101-000000-abcdef" / "model.json"
+    old.write_text(old.read_text().replace(current[0].id, "rdl-20200101-000000-abcdef"))
+    assert install_shipped(models, older) == ["rdl-20200101-000000-abcdef"]
+    install_shipped(models, SHIPPED)  # the next version: the older model is no longer shipped
+    marked = {r.id: r.shipped for r in list_models(models)}
+    assert marked == {r.id: True for r in current} | {"rdl-20200101-000000-abcdef": False}
+    kept = next(r for r in list_models(models) if r.id == "rdl-20200101-000000-abcdef")
+    assert kept.card == current[0].card, "its card stays"

@@ -3,6 +3,7 @@ a new user has a trained RDL (and its baselines) to watch before recording anyth
 
 from __future__ import annotations
 
+import json
 import logging
 import shutil
 from pathlib import Path
@@ -17,14 +18,19 @@ log = logging.getLogger(__name__)
 def install_shipped(models_dir: Path, shipped_dir: Path) -> list[str]:
     """Copy each shipped model that `models_dir` lacks into it; the ids copied.
 
-    A folder in `models_dir` with the same id is left as it is (the user's own copy wins).
+    A folder in `models_dir` with the same id is left as it is (the user's own copy wins). A
+    model an older version shipped, no longer in `shipped_dir`, stays but is no longer marked
+    shipped (its card stays): only what comes with this version carries the badge.
     """
     if not shipped_dir.is_dir() or shipped_dir.resolve() == models_dir.resolve():
         return []
-    copied = []
-    for record in list_models(shipped_dir):
+    current = list_models(shipped_dir)
+    for record in current:
         if not record.shipped:
             raise ModelError(f"{record.path}: in {shipped_dir} but not marked shipped")
+    _retire(models_dir, {r.id for r in current})
+    copied = []
+    for record in current:
         target = models_dir / record.id
         if target.exists():
             continue
@@ -34,3 +40,18 @@ def install_shipped(models_dir: Path, shipped_dir: Path) -> list[str]:
     if copied:
         log.info("installed the shipped models %s into %s", ", ".join(copied), models_dir)
     return copied
+
+
+def _retire(models_dir: Path, current: set[str]) -> None:
+    """Unmark the copies of models an older version shipped (model.json rewritten whole)."""
+    if not models_dir.is_dir():
+        return
+    for record in list_models(models_dir):
+        if not record.shipped or record.id in current:
+            continue
+        folder = Path(record.path)
+        data = json.loads((folder / "model.json").read_text()) | {"shipped": False}
+        tmp = folder / "model.json.tmp"
+        tmp.write_text(json.dumps(data, indent=2))
+        tmp.replace(folder / "model.json")
+        log.info("model %s was shipped by an older version: no longer marked shipped", record.id)
