@@ -3,6 +3,8 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# Test processes at once (pytest-xdist): many tests wait on servers, browsers and the clock.
+TEST_WORKERS ?= 2
 # The Compose Specification's JSON schema, as Debian's docker-compose ships it (no engine needed).
 COMPOSE_SCHEMA := /usr/lib/python3/dist-packages/compose/config/compose_spec.json
 
@@ -36,7 +38,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check backend tests
-	MUJOCO_GL=egl $(BIN)/pytest -q
+	MUJOCO_GL=egl $(BIN)/pytest -q -n $(TEST_WORKERS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check backend tests
