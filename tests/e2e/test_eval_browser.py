@@ -21,6 +21,7 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/eval")
             page.wait_for_selector("#worlds input[value='gen:101']")
+            page.wait_for_selector("#board td")  # the board loads apart from the worlds
             empty_board = page.eval_on_selector("#board td", "td => td.colSpan")
             page.uncheck("#worlds input[value=test]")
             page.check("#worlds input[value=tiny]")
