@@ -88,12 +88,19 @@ class LiveSession:
         # called again (not even by a publish that was already under way). Reentrant: a
         # listener may remove itself.
         self._listeners_lock = threading.RLock()
+        # Each world this session has loaded, by its name: the file it was loaded from (in
+        # worlds/, generated, or anywhere), so that it and its episodes load again by name.
+        self._world_refs: dict[str, str] = {}
 
     @property
     def world(self) -> BuiltWorld | None:
         """The world being simulated (None until the thread has loaded one)."""
         w = self._w
         return w.world if w is not None else None
+
+    def loaded_from(self, name: str) -> str | None:
+        """The file this session loaded the world named `name` from; None if it never has."""
+        return self._world_refs.get(name)
 
     @property
     def sim(self) -> Simulation:
@@ -241,8 +248,11 @@ class LiveSession:
     # -- world and driver ----------------------------------------------------------------------
 
     def _load(self, world_name: str) -> None:
-        """Load a world: a new simulation, keyboard driving, paused, at start pose 0."""
-        world = load_world(world_name)
+        """Load a world: a new simulation, keyboard driving, paused, at start pose 0. A name
+        this session loaded before is loaded from where it came from."""
+        ref = self._world_refs.get(world_name, world_name)
+        world = load_world(ref)
+        self._world_refs.setdefault(world.spec.name, str(world.path or ref))
         if self._w is not None:
             self._w.sim.close()
         sim = Simulation(world, self.cfg.sim)

@@ -81,3 +81,20 @@ def test_text_with_a_nul_character_is_refused_naming_the_field(
         assert r.json()["detail"][0]["loc"][-1] == field and "NUL" in r.text, r.text
     assert client.get("/api/episodes/table").json()[0]["tags"] == ["random"], "nothing changed"
     assert client.get("/api/jobs").json() == []
+
+
+def test_the_served_world_files_episodes_replay_after_a_switch(lab: tuple[TestClient, str]) -> None:
+    """The served world file lies outside worlds/: after another world is loaded, its episodes
+    still replay, and it loads again by name."""
+    client, _ = lab
+    r = client.post("/api/world", json={"world": "gen:101"})
+    assert r.status_code == 200 and r.json()["world"] == "gen-101", r.text
+    r = client.post("/api/episodes/1/replay")
+    assert r.status_code == 200, r.text
+    s = client.get("/api/state").json()
+    assert s["world"] == "tiny" and s["replaying"] == 1
+    client.post("/api/world", json={"world": "gen:101"})
+    r = client.post("/api/world", json={"world": "tiny"})
+    assert r.status_code == 200 and r.json()["world"] == "tiny", r.text
+    r = client.post("/api/world", json={"world": "nowhere"})
+    assert r.status_code == 422 and "no world named 'nowhere'" in r.json()["detail"]

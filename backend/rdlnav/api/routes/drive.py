@@ -69,9 +69,9 @@ async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
 
 
 def _checked_world(name: str | None, live: LiveSession) -> str | None:
-    """The world to load first: None, the served world, a world of worlds/ or gen:N; else 422."""
-    served = live.world.spec.name if live.world is not None else None
-    if name is None or name == served:
+    """The world to load first: None, one the server has loaded (the served world file among
+    them), a world of worlds/ or gen:N; else 422."""
+    if name is None or live.loaded_from(name) is not None:
         return name
     return world_ref(name)
 

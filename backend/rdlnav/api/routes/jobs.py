@@ -211,12 +211,9 @@ def create_job(
 
 
 def _world_path(name: str, live: LiveSession) -> str:
-    """The world file a job runs on: the served world's, a world of worlds/ or gen:N; else a
-    422 naming it."""
-    served = live.world  # the served world counts even outside worlds/
-    if served is not None and served.spec.name == name and served.path:
-        return str(served.path)
-    return world_ref(name)
+    """The world file a job runs on: one the server has loaded (the served world file counts
+    even outside worlds/), a world of worlds/ or gen:N; else a 422 naming it."""
+    return live.loaded_from(name) or world_ref(name)
 
 
 def _dagger_params(body: DaggerRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:

@@ -76,8 +76,9 @@ def world_choices() -> list[WorldChoice]:
 
 @router.post("/world")
 async def switch_world(body: WorldRequest, live: LiveDep) -> StatePublic:
-    """Load another world into the live simulation: a world of worlds/ or `gen:N`."""
-    name = world_ref(body.world)
+    """Load another world into the live simulation: a world of worlds/, `gen:N`, or one the
+    server has loaded before (the world file it was started with, wherever it lies)."""
+    name = body.world if live.loaded_from(body.world) else world_ref(body.world)
     await run_command(live, cmd.SwitchWorld(world=name), timeout=120)
     return StatePublic.model_validate(live.state)
 
