@@ -1,5 +1,5 @@
 """Every page in a real headless Chromium: one header with the links between the pages, no
-script errors, and the training page's controller choices read from the server's kinds."""
+script errors or failed requests, and the training page's controller choices read from the server's kinds."""
 
 from __future__ import annotations
 
@@ -28,8 +28,18 @@ def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
                 page = browser.new_page(viewport={"width": 1400, "height": 900})
                 errors: list[str] = []
                 page.on("pageerror", lambda e, errors=errors: errors.append(str(e)))
+                page.on(
+                    "console",
+                    lambda m, errors=errors: m.type == "error" and errors.append(m.text),
+                )
+                page.on(  # the favicon included: a page asks for nothing the server lacks
+                    "response",
+                    lambda r, errors=errors: r.status >= 400
+                    and errors.append(f"HTTP {r.status} {r.url}"),
+                )
                 page.goto(base + path, wait_until="load")
                 page.wait_for_selector("header nav a")
+                page.wait_for_timeout(1000)  # the requests a page makes once it has loaded
                 links = page.eval_on_selector_all(
                     "header nav a", "as => as.map(a => a.getAttribute('href'))"
                 )
