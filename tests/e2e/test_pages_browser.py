@@ -1,5 +1,6 @@
 """Every page in a real headless Chromium: one header with the links between the pages, no
-script errors or failed requests, and the training page's controller choices read from the server's kinds."""
+script errors or failed requests, and the training page's controller choices read from the
+server's kinds."""
 
 from __future__ import annotations
 
