@@ -52,10 +52,13 @@ const data = roundChart($("dg-data-chart"), [
 let rows = [];
 let source = null;
 let chosen = null;  // the round a finished job chose: its best on validation, the loop's model
+let scrollToRows = false;  // "Show the rounds": bring them into view once they have come
 
 function render() {
   failures.set(rows, [(r) => r.val.falling, (r) => r.val.too_near_wall]);
   data.set(rows, [(r) => r.frames_added, (r) => (r.takeover_share === null ? null : 100 * r.takeover_share)]);
+  $("dg-results").hidden = rows.length === 0;  // a card of its own: the table is wide
+  if (scrollToRows && rows.length) { scrollToRows = false; $("dg-results").scrollIntoView(); }
   const table = $("dg-rounds");
   table.replaceChildren(...rows.map((r) => {
     const tr = el("tr");
@@ -77,7 +80,7 @@ export function daggerResult(job, box) {
   const chosen = job.result.chosen_round ?? last.round;
   box.appendChild(el("div", `${rounds.length - 1} rounds, ${last.frames_total_added} frames added; best on validation: round ${chosen}, model ${job.result.model_id}`));
   const b = el("button", "Show the rounds");
-  b.onclick = () => { follow(job.id); $("dagger-title").scrollIntoView(); };
+  b.onclick = () => { follow(job.id); scrollToRows = true; };
   box.appendChild(b);
 }
 
@@ -88,6 +91,7 @@ function follow(id) {
   chosen = null;
   render();
   $("dg-job").textContent = `job ${id}`;
+  $("dg-results-job").textContent = `· job ${id}`;
   source = new EventSource(`/api/jobs/${id}/events`);
   source.addEventListener("progress", (ev) => {
     const e = JSON.parse(ev.data);

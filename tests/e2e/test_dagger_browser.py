@@ -54,6 +54,13 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
                 "document.querySelector('#result').textContent.includes('1 rounds, 20 frames')"
             )
             assert "best on validation: round 1" in page.inner_text("#result")
+            for width, height in ((1440, 900), (1024, 700)):
+                page.set_viewport_size({"width": width, "height": height})
+                page.wait_for_timeout(200)
+                fits = page.eval_on_selector(
+                    "#dg-results .table-scroll", "d => d.scrollWidth <= d.clientWidth"
+                )
+                assert fits, f"every column of the rounds table shows at {width} px"
             browser.close()
     finally:
         proc.terminate()
