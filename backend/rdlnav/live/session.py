@@ -33,6 +33,7 @@ from rdlnav.live import commands as cmd
 from rdlnav.live import stepping
 from rdlnav.live.errors import SessionError
 from rdlnav.live.keyboard import KeyboardController
+from rdlnav.live.listeners import Listeners
 from rdlnav.live.publish import camera_frame, robot_poses, state_snapshot
 from rdlnav.live.recording import Recordings
 from rdlnav.live.replay import Playback
@@ -83,11 +84,7 @@ class LiveSession:
         self.world_version = 0
         self.alive = False
         self.tick_overruns = 0
-        self._listeners: list[Callable[[], None]] = []
-        # Held while listeners run, so that once a remover returns its listener is never
-        # called again (not even by a publish that was already under way). Reentrant: a
-        # listener may remove itself.
-        self._listeners_lock = threading.RLock()
+        self._listeners = Listeners()
         # Each world this session has loaded, by its name: the file it was loaded from (in
         # worlds/, generated, or anywhere), so that it and its episodes load again by name.
         self._world_refs: dict[str, str] = {}
@@ -143,14 +140,7 @@ class LiveSession:
         It must return at once (hand the news to another thread); an exception it raises is
         logged and does not stop the simulation.
         """
-        with self._listeners_lock:
-            self._listeners = [*self._listeners, listener]
-
-        def remove() -> None:
-            with self._listeners_lock:
-                self._listeners = [f for f in self._listeners if f is not listener]
-
-        return remove
+        return self._listeners.add(listener)
 
     def call(self, command: cmd.Command, timeout: float = 30.0) -> Any:
         """Submit and wait for the result (for scripts and tests; routes await the future)."""
@@ -401,14 +391,7 @@ class LiveSession:
             recordings=self.recordings,
             error=self._error,
         )
-        with self._listeners_lock:
-            for listener in self._listeners:
-                if listener not in self._listeners:
-                    continue  # removed by an earlier listener of this publish
-                try:
-                    listener()
-                except Exception:  # noqa: BLE001 (a listener must not stop the simulation)
-                    log.exception("publish listener failed")
+        self._listeners.call_all()
 
 
 def _reply(command: cmd.Command, *, result: Any = None, error: BaseException | None = None) -> None:
