@@ -128,7 +128,7 @@ def run_dagger(
         if not demo_ids:
             from rdlnav.learning.guardrails import NoEpisodes
 
-            raise NoEpisodes(demos)
+            raise NoEpisodes(demos, field="demos")
         t0 = time.perf_counter()
         record = _start_model(cfg, engine, models_dir, base_model, demos, say)
         loop = _Loop(

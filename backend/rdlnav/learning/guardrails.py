@@ -37,7 +37,7 @@ class NoEpisodes(DatasetError):
 
     def __init__(self, selector: str, *, field: str = "episodes") -> None:
         self.selector, self.field = selector, field
-        option = "--episodes" if field == "episodes" else "--ae-episodes"
+        option = "--" + field.replace("_", "-")
         super().__init__(
             f"no episodes match {selector!r}: record or collect some first "
             f"(rdlnav collect), or change {option}"
