@@ -30,6 +30,12 @@ def run_dagger_job(
     known = {f.name for f in fields(DaggerCfg)}
     given = {k: params[k] for k in _CFG_KEYS if k in known and params.get(k) is not None}
     world = params.get("world_path") or params.get("world") or "train"
+    # The world files the server resolved, else the names.
+    for key, paths in (("more_worlds", "more_world_paths"), ("val_worlds", "val_world_paths")):
+        if worlds := params.get(paths) or params.get(key):
+            given[key] = tuple(worlds)
+    if params.get("val_starts"):
+        given["val_starts"] = tuple(params["val_starts"])
     cfg = DaggerCfg(controller=params["controller"], world=world, run=params.get("run"), **given)
 
     def on_round(row: dict[str, Any]) -> None:

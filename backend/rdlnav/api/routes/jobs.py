@@ -121,6 +121,22 @@ class DaggerRequest(Body):
     mode: DaggerMode = _DAGGER.mode
     seed: int = Field(default=_DAGGER.seed, ge=0, le=2**31 - 1)
     world: WorldName = _DAGGER.world
+    more_worlds: list[WorldName] = Field(
+        default_factory=list,
+        max_length=MAX_WORLDS,
+        description="drive worlds beyond world: round r drives the r-th of [world, ...] in turn",
+    )
+    val_worlds: list[WorldName] = Field(
+        default_factory=list,
+        max_length=MAX_WORLDS,
+        description="the worlds every round is validated on (empty: world)",
+    )
+    val_starts: list[StartPose] = Field(
+        default_factory=lambda: list(_DAGGER.val_starts),
+        min_length=1,
+        max_length=MAX_STARTS,
+        description="validation start poses: one run from each on every validation world",
+    )
     episode_steps: int = Field(default=_DAGGER.episode_steps, ge=1, le=_MAX_FRAMES)
     epochs: int | None = Field(default=None, ge=1, le=100_000)
     val_steps: int = Field(default=_DAGGER.val_steps, ge=1, le=50_000)
@@ -231,7 +247,11 @@ def _dagger_params(body: DaggerRequest, live: LiveSession, models_dir: Path) -> 
             raise HTTPException(
                 422, f"base_model: {record.id} is a {record.kind}, not a {body.controller}"
             )
-    return body.model_dump() | {"world_path": _world_path(body.world, live)}
+    return body.model_dump() | {
+        "world_path": _world_path(body.world, live),
+        "more_world_paths": [_world_path(name, live) for name in body.more_worlds],
+        "val_world_paths": [_world_path(name, live) for name in body.val_worlds],
+    }
 
 
 @router.get("/dagger/defaults")
