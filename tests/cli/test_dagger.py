@@ -70,3 +70,5 @@ def test_worlds_flags_give_the_drive_and_validation_worlds(loops: list[Any]) -> 
         main(["dagger", "--worlds", "train,,gen:1"])
     with pytest.raises(SystemExit):
         main(["dagger", "--val-starts", "1,x"])
+    with pytest.raises(SystemExit):  # one or the other
+        main(["dagger", "--world", "train", "--worlds", "train,gen:1"])

@@ -57,6 +57,7 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
             for width, height in ((1440, 900), (1024, 700)):
                 page.set_viewport_size({"width": width, "height": height})
                 page.wait_for_timeout(200)
+                assert page.is_visible("#dg-results table"), "the rounds have a card of their own"
                 fits = page.eval_on_selector(
                     "#dg-results .table-scroll", "d => d.scrollWidth <= d.clientWidth"
                 )

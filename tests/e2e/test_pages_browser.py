@@ -38,6 +38,10 @@ def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
                     lambda r, errors=errors: r.status >= 400
                     and errors.append(f"HTTP {r.status} {r.url}"),
                 )
+                page.on(
+                    "requestfailed",
+                    lambda r, errors=errors: errors.append(f"{r.url}: {r.failure}"),
+                )
                 page.goto(base + path, wait_until="load")
                 page.wait_for_selector("header nav a")
                 page.wait_for_timeout(1000)  # the requests a page makes once it has loaded

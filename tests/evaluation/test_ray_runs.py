@@ -10,6 +10,9 @@ import pytest
 from rdlnav.evaluation import evaluate
 from rdlnav.settings import get_settings
 
+# One test process owns the Ray head (its teardown stops every Ray process of the user).
+pytestmark = pytest.mark.xdist_group("ray")
+
 
 def test_ray_evaluation_equals_the_local_one(
     trained: tuple[Path, Path, str],

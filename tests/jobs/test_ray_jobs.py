@@ -17,6 +17,9 @@ from rdlnav.settings import get_settings
 from tests.clients import app_cfg
 from tests.conftest import record_demos, wait_job, write_world
 
+# One test process owns the Ray head (its teardown stops every Ray process of the user).
+pytestmark = pytest.mark.xdist_group("ray")
+
 
 @pytest.fixture
 def ray_client(

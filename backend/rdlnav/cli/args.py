@@ -13,6 +13,7 @@ from rdlnav.settings import get_settings
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "WORLD_HELP",
     "add_db",
     "add_drive_args",
     "add_json",

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "watched by the expert, the "
         "takeovers (gated) or every frame (all) are recorded with the expert's labels, the "
         "model is retrained on the demonstrations plus them and evaluated alone from the "
-        "validation start poses of the validation worlds (default: the Train world).",
+        "validation start poses of the validation worlds (default: the drive world).",
     )
     p.add_argument("--controller", choices=CONTROLLER_KINDS, default=METHOD)
     # Unset values take DaggerCfg's defaults (3 rounds of 940 steps, gated, seed 0, train).
@@ -60,8 +60,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "all: plain DAgger, the expert labels every frame the model visits",
     )
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--world", default=None, help=f"the world the rounds drive: {WORLD_HELP}")
-    p.add_argument(
+    drive = p.add_mutually_exclusive_group()
+    drive.add_argument("--world", default=None, help=f"the world the rounds drive: {WORLD_HELP}")
+    drive.add_argument(
         "--worlds",
         type=world_names,
         default=None,

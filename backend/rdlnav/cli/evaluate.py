@@ -63,8 +63,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     rp.set_defaults(func=_reproduce)
 
 
-
-
 def _run_line(run: dict[str, Any]) -> str:
     f = run["failures"]
     return (

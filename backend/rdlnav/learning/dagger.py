@@ -124,6 +124,11 @@ def run_dagger(
     try:
         drive_worlds = [load_world(w, worlds_dir=worlds_dir) for w in cfg.drive_worlds]
         val_worlds = [load_world(w, worlds_dir=worlds_dir) for w in cfg.val_worlds or (cfg.world,)]
+        names = [w.spec.name for w in val_worlds]
+        if len(set(names)) < len(names):  # its runs would count twice
+            from rdlnav.world import WorldFileError
+
+            raise WorldFileError(f"val_worlds: a world is named twice: {', '.join(names)}")
         demo_ids = select_episode_ids(engine, parse_selector(demos))
         if not demo_ids:
             from rdlnav.learning.guardrails import NoEpisodes
@@ -222,8 +227,6 @@ class _Loop:
             )
             for world in self.val_worlds
         ]
-        if len(parts) == 1:
-            return parts[0]
         runs = [
             {"world": world.spec.name} | run
             for world, part in zip(self.val_worlds, parts, strict=True)
@@ -350,9 +353,9 @@ def val_score(val: dict[str, Any]) -> float:
 
 
 def chosen_round(rounds: list[dict[str, Any]]) -> int:
-    """The loop's result: the round (1..K) whose model validated best on the Train world
-    (`val_score`), the earliest of equals; the rounds' own models, not the Test world's runs,
-    decide. A loop of round 0 alone has no DAgger model: 0."""
+    """The loop's result: the round (1..K) whose model validated best (`val_score` over the
+    validation worlds, the Train world by default), the earliest of equals; the rounds' own
+    models, not the Test world's runs, decide. A loop of round 0 alone has no DAgger model: 0."""
     later = [r for r in rounds if r["round"] >= 1]
     if not later:
         return 0

@@ -32,12 +32,15 @@ PAPER_FRAMES = 5640  # the paper's training set: 5,640 frames of demonstrations
 _COLLECT = "collect demonstrations with the expert on the training page"
 
 
+_OPTIONS = {"ae_episodes": "--ae-episodes", "autoencoder_episodes": "--ae-episodes"}
+
+
 class NoEpisodes(DatasetError):
     """No episode matches a selector. `str()` speaks to CLI users, `page_text()` to the page."""
 
     def __init__(self, selector: str, *, field: str = "episodes") -> None:
         self.selector, self.field = selector, field
-        option = "--" + field.replace("_", "-")
+        option = _OPTIONS.get(field, f"--{field.replace('_', '-')}")
         super().__init__(
             f"no episodes match {selector!r}: record or collect some first "
             f"(rdlnav collect), or change {option}"

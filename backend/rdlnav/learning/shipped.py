@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 from pathlib import Path
 
@@ -28,7 +29,8 @@ def install_shipped(models_dir: Path, shipped_dir: Path) -> list[str]:
     for record in current:
         if not record.shipped:
             raise ModelError(f"{record.path}: in {shipped_dir} but not marked shipped")
-    _retire(models_dir, {r.id for r in current})
+    if current:  # an empty shipped folder says nothing about what is no longer shipped
+        _retire(models_dir, {r.id for r in current})
     copied = []
     for record in current:
         target = models_dir / record.id
@@ -50,8 +52,12 @@ def _retire(models_dir: Path, current: set[str]) -> None:
         if not record.shipped or record.id in current:
             continue
         folder = Path(record.path)
-        data = json.loads((folder / "model.json").read_text()) | {"shipped": False}
-        tmp = folder / "model.json.tmp"
-        tmp.write_text(json.dumps(data, indent=2))
-        tmp.replace(folder / "model.json")
+        tmp = folder / f"model.json.{os.getpid()}.tmp"
+        try:
+            data = json.loads((folder / "model.json").read_text()) | {"shipped": False}
+            tmp.write_text(json.dumps(data, indent=2))
+            tmp.replace(folder / "model.json")
+        except OSError as e:  # a read-only models folder: the badge stays, the server starts
+            log.warning("cannot unmark %s, shipped by an older version: %s", record.id, e)
+            continue
         log.info("model %s was shipped by an older version: no longer marked shipped", record.id)

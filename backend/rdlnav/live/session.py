@@ -41,7 +41,7 @@ from rdlnav.live.snapshots import CameraFrame, RobotPoses
 from rdlnav.live.world_state import Run, WorldState
 from rdlnav.settings import get_settings
 from rdlnav.sim import Observation, SimCfg, Simulation
-from rdlnav.world import BuiltWorld, WorldFileError, load_world
+from rdlnav.world import BuiltWorld, WorldFileError, is_world_path, load_world
 
 __all__ = ["LiveCfg", "LiveSession", "SessionError"]
 
@@ -85,8 +85,8 @@ class LiveSession:
         self.alive = False
         self.tick_overruns = 0
         self._listeners = Listeners()
-        # Each world this session has loaded, by its name: the file it was loaded from (in
-        # worlds/, generated, or anywhere), so that it and its episodes load again by name.
+        # The worlds this session loaded from a file path (the served world file, say), by
+        # name: so that such a world, and its episodes, load again by name after a switch.
         self._world_refs: dict[str, str] = {}
 
     @property
@@ -96,7 +96,8 @@ class LiveSession:
         return w.world if w is not None else None
 
     def loaded_from(self, name: str) -> str | None:
-        """The file this session loaded the world named `name` from; None if it never has."""
+        """The file this session loaded the world named `name` from, given a path to it; None
+        for a world of worlds/ or gen:N loaded by name, and for a name it never loaded."""
         return self._world_refs.get(name)
 
     @property
@@ -238,11 +239,17 @@ class LiveSession:
     # -- world and driver ----------------------------------------------------------------------
 
     def _load(self, world_name: str) -> None:
-        """Load a world: a new simulation, keyboard driving, paused, at start pose 0. A name
-        this session loaded before is loaded from where it came from."""
-        ref = self._world_refs.get(world_name, world_name)
-        world = load_world(ref)
-        self._world_refs.setdefault(world.spec.name, str(world.path or ref))
+        """Load a world: a new simulation, keyboard driving, paused, at start pose 0. A world
+        of worlds/ or gen:N loads by its name; another name, from the file this session loaded
+        a world of that name from."""
+        try:
+            world = load_world(world_name)
+        except WorldFileError:
+            if (path := self._world_refs.get(world_name)) is None:
+                raise
+            world = load_world(path)
+        if is_world_path(world_name) and world.path is not None:
+            self._world_refs[world.spec.name] = str(world.path)
         if self._w is not None:
             self._w.sim.close()
         sim = Simulation(world, self.cfg.sim)

@@ -9,7 +9,7 @@ from rdlnav.settings import get_settings
 from rdlnav.world.build import BuiltWorld, Tile, build_world
 from rdlnav.world.check import world_problems
 from rdlnav.world.generate import GENERATED_PREFIX, generate_world
-from rdlnav.world.names import generated_seed, resolve_world_path
+from rdlnav.world.names import generated_seed, is_world_path, resolve_world_path
 from rdlnav.world.route import Route
 from rdlnav.world.spec import WorldFileError, WorldSpec, load_world_spec
 from rdlnav.world.terrain import Terrain
@@ -26,6 +26,7 @@ __all__ = [
     "build_world",
     "generate_world",
     "generated_seed",
+    "is_world_path",
     "list_worlds",
     "load_world",
     "load_world_spec",

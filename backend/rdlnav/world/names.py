@@ -12,7 +12,7 @@ from rdlnav.world.generate import GENERATED_PREFIX, MAX_SEED, generate_world
 from rdlnav.world.spec import WorldFileError
 from rdlnav.world.writer import world_toml
 
-__all__ = ["generated_dir", "generated_seed", "resolve_world_path"]
+__all__ = ["generated_dir", "generated_seed", "is_world_path", "resolve_world_path"]
 
 _SEED = re.compile(r"[0-9]{1,10}")
 
@@ -53,13 +53,20 @@ def _materialise(seed: int) -> Path:
     return path
 
 
+def is_world_path(world: str | Path) -> bool:
+    """Whether `world` is taken as a path to a world file (it ends in .toml or names a
+    folder), not as the name of a world in worlds/."""
+    candidate = Path(world)
+    return candidate.suffix == ".toml" or candidate.parent != Path(".")
+
+
 def resolve_world_path(world: str | Path, worlds_dir: Path) -> Path:
     """The world file of a name in worlds_dir (`train`, `test`), of `gen:N`, or a path."""
     seed = generated_seed(world)
     if seed is not None:
         return _materialise(seed)
     candidate = Path(world)
-    if candidate.suffix == ".toml" or candidate.parent != Path("."):
+    if is_world_path(world):
         if not candidate.is_file():
             raise WorldFileError(f"{candidate}: no such world file")
         return candidate

@@ -89,6 +89,8 @@ def test_the_served_world_files_episodes_replay_after_a_switch(lab: tuple[TestCl
     client, _ = lab
     r = client.post("/api/world", json={"world": "gen:101"})
     assert r.status_code == 200 and r.json()["world"] == "gen-101", r.text
+    expert = client.get("/api/episodes/1/expert")  # the labeler's expert track
+    assert expert.status_code == 200 and len(expert.json()["command"]) == 40, expert.text
     r = client.post("/api/episodes/1/replay")
     assert r.status_code == 200, r.text
     s = client.get("/api/state").json()

@@ -57,7 +57,9 @@ def test_a_damaged_newest_autoencoder_is_passed_over(
     assert len(g.json()["reconstruction"]) == 96
 
 
-def test_the_expert_track_repeats_the_clean_experts_labels(lab: tuple[TestClient, str]) -> None:
+def test_the_expert_track_repeats_the_clean_experts_labels(
+    lab: tuple[TestClient, str], tmp_path: Path
+) -> None:
     from rdlnav.control import ExpertController, rollout
     from rdlnav.data import Recorder
     from rdlnav.sim import Simulation
@@ -74,8 +76,17 @@ def test_the_expert_track_repeats_the_clean_experts_labels(lab: tuple[TestClient
     expert = client.get(f"/api/episodes/{episode}/expert").json()["command"]
     assert len(expert) == 15 and expert == recorded
     assert set(expert) <= set(COMMANDS.values)
-    r = client.get("/api/episodes/1/expert")  # recorded on a world that is not in worlds/
-    assert r.status_code == 404 and "no world named 'tiny'" in r.json()["detail"]
+    r = client.get("/api/episodes/1/expert")  # recorded on the served world, outside worlds/
+    assert r.status_code == 200 and len(r.json()["command"]) == 40, r.text
+    # Recorded on a world the server does not know (a file it never loaded).
+    tiny = load_world(tmp_path / "tiny.toml")
+    sim, rec = Simulation(tiny), Recorder(make_engine(db))
+    unknown = rec.start(world="elsewhere", driver="expert", control_period_s=0.4)
+    rollout(sim, ExpertController(tiny), steps=3, on_step=rec.add)
+    rec.stop()
+    sim.close()
+    r = client.get(f"/api/episodes/{unknown}/expert")
+    assert r.status_code == 404 and "no world named 'elsewhere'" in r.json()["detail"]
     assert client.get("/api/episodes/9/expert").status_code == 404
 
 

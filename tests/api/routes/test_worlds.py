@@ -52,3 +52,30 @@ def test_the_live_robot_drives_in_a_generated_world(client: TestClient) -> None:
     state = client.get("/api/state").json()
     assert state["world"] == "gen-103" and state["driver"] == "expert" and state["driving"]
     assert client.post("/api/world", json={"world": "gen:101"}).json()["world"] == "gen-101"
+
+
+def test_the_served_world_file_answers_to_its_name(client: TestClient) -> None:
+    """The served world lies outside worlds/: its geometry, and switching back to it by name,
+    work; the names of worlds/ still mean those worlds."""
+    assert len(client.get("/api/worlds/tiny/geometry").json()["route"]) == 4
+    client.post("/api/world", json={"world": "gen:101"})
+    r = client.post("/api/world", json={"world": "tiny"})
+    assert r.status_code == 200 and r.json()["world"] == "tiny", r.text
+
+
+def test_a_served_file_named_like_a_world_of_worlds_does_not_hide_it(tmp_path, db_url) -> None:  # noqa: ANN001
+    from rdlnav.api import create_app
+    from tests.clients import app_cfg
+    from tests.conftest import TINY_WORLD
+
+    mine = tmp_path / "mine" / "train.toml"
+    mine.parent.mkdir()
+    mine.write_text(TINY_WORLD.format(extra_terrain="").replace('name = "tiny"', 'name = "train"'))
+    app = create_app(app_cfg(world=str(mine), db=db_url, models_dir=tmp_path / "m"))
+    with TestClient(app) as client:
+        route = client.get("/api/worlds/train/geometry").json()["route"]
+        assert len(route) > 5, "train is the world of worlds/, not the served file"
+        client.post("/api/world", json={"world": "gen:101"})
+        r = client.post("/api/world", json={"world": "train"})
+        assert r.status_code == 200 and r.json()["world"] == "train"
+        assert len(app.state.live.world.route.vertices) > 5

@@ -69,11 +69,9 @@ async def drive(body: DriveRequest, live: LiveDep) -> StatePublic:
 
 
 def _checked_world(name: str | None, live: LiveSession) -> str | None:
-    """The world to load first: None, one the server has loaded (the served world file among
-    them), a world of worlds/ or gen:N; else 422."""
-    if name is None or live.loaded_from(name) is not None:
-        return name
-    return world_ref(name)
+    """The world to load first: None, a world of worlds/ or gen:N, or a world file the server
+    loaded itself (the served world outside worlds/); else 422."""
+    return None if name is None else world_ref(name, live=live)
 
 
 @router.post("/control")

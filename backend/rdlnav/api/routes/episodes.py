@@ -116,8 +116,8 @@ async def replay(episode_id: RowId, db: DbDep, request: Request) -> ReplayStarte
     ep = get_episode(db, episode_id)
     qpos = episode_qpos(session=db, episode_id=episode_id)
     live = request.app.state.live
-    # A world the server has loaded (its served world file among them) loads again by name.
-    world = ep.world if live.loaded_from(ep.world) else world_ref(ep.world, status=404)
+    # A world file the server loaded itself (the served world outside worlds/) counts too.
+    world = world_ref(ep.world, status=404, live=live)
     await run_command(live, Replay(episode_id=episode_id, world=world, qpos=qpos))
     return ReplayStarted(
         episode_id=episode_id, frames=len(qpos), seconds=len(qpos) * ep.control_period_s

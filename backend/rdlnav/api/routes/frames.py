@@ -10,8 +10,8 @@ import cv2
 import numpy as np
 from fastapi import APIRouter, HTTPException, Response
 
-from rdlnav.api.deps import DbDep, FrameIndex, ModelsDirDep, RowId, get_episode
-from rdlnav.api.routes.worlds import world_ref
+from rdlnav.api.deps import DbDep, FrameIndex, LiveDep, ModelsDirDep, RowId, get_episode
+from rdlnav.api.routes.worlds import world_file
 from rdlnav.api.schemas import ExpertTrack, GridPreview
 from rdlnav.control import TrackPoint
 from rdlnav.control import expert_track as expert_commands
@@ -76,14 +76,16 @@ def frame_grid(
 
 
 @lru_cache(maxsize=4)
-def _world(name: str) -> BuiltWorld:
-    """The world an episode was recorded on: a world of worlds/ or a generated one."""
-    return load_world(world_ref(name, status=404))
+def _world(ref: str) -> BuiltWorld:
+    """A world by what `world_file` gave for it (a name or a file the server loaded)."""
+    return load_world(ref)
 
 
 @router.get("/{episode_id}/expert")
-def expert_track(episode_id: RowId, db: DbDep) -> ExpertTrack:
-    """The privileged expert's command for every frame, from the recorded poses."""
+def expert_track(episode_id: RowId, db: DbDep, live: LiveDep) -> ExpertTrack:
+    """The privileged expert's command for every frame, from the recorded poses, on the world
+    the episode was recorded on (of worlds/, generated, or the served world file)."""
     ep = get_episode(db, episode_id)
     poses = queries.episode_poses(session=db, episode_id=episode_id)
-    return ExpertTrack(command=expert_commands(_world(ep.world), [TrackPoint(**p) for p in poses]))
+    world = _world(world_file(ep.world, live, status=404))
+    return ExpertTrack(command=expert_commands(world, [TrackPoint(**p) for p in poses]))

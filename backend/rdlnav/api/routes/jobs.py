@@ -27,7 +27,7 @@ from rdlnav.api.deps import (
     RowIdQuery,
     Text,
 )
-from rdlnav.api.routes.worlds import world_ref
+from rdlnav.api.routes.worlds import world_file
 from rdlnav.api.schemas import DataCheck, Tag
 from rdlnav.control import OutputMode
 from rdlnav.data import JOB_ACTIVE, Job, JobPublic, queries
@@ -227,9 +227,9 @@ def create_job(
 
 
 def _world_path(name: str, live: LiveSession) -> str:
-    """The world file a job runs on: one the server has loaded (the served world file counts
-    even outside worlds/), a world of worlds/ or gen:N; else a 422 naming it."""
-    return live.loaded_from(name) or world_ref(name)
+    """The world a job runs on: a world of worlds/ or gen:N, or the file of one the server
+    loaded itself (the served world counts even outside worlds/); else a 422 naming it."""
+    return world_file(name, live)
 
 
 def _dagger_params(body: DaggerRequest, live: LiveSession, models_dir: Path) -> dict[str, Any]:
