@@ -106,6 +106,11 @@ function follow(id) {
   });
 }
 
+/** Comma-separated entries of a text field, trimmed, the empty ones left out. */
+function list(text) {
+  return text.split(",").map((t) => t.trim()).filter(Boolean);
+}
+
 async function load() {
   const [defaults, kinds, models, jobs, worlds, state] = await Promise.all([
     getJSON("/api/dagger/defaults"), getJSON("/api/kinds"), getJSON("/api/models"),
@@ -119,6 +124,7 @@ async function load() {
   $("dg-rounds-n").value = defaults.rounds; $("dg-frames").value = defaults.frames_per_round;
   $("dg-mode").value = defaults.mode; $("dg-seed").value = defaults.seed;
   $("dg-val-steps").value = defaults.val_steps;
+  $("dg-val-starts").placeholder = defaults.val_starts.join(", ");
   const last = jobs.find((j) => j.kind === "dagger");
   if (last) follow(last.id);
 }
@@ -138,6 +144,14 @@ $("dagger-form").addEventListener("submit", async (e) => {
     demos: $("dg-demos").value.trim() || "tag=demo",
   };
   if ($("dg-epochs").value) body.epochs = Number($("dg-epochs").value);
+  const more = list($("dg-more-worlds").value), val = list($("dg-val-worlds").value);
+  if (more.length) body.more_worlds = more;
+  if (val.length) body.val_worlds = val;
+  const starts = list($("dg-val-starts").value);
+  if (starts.length) {
+    if (!starts.every((t) => /^[0-9]+$/.test(t))) { say(`validation start poses are whole numbers from 0: ${starts.join(", ")}`); return; }
+    body.val_starts = starts.map(Number);
+  }
   try {
     const job = await postJSON("/api/jobs", body);
     say(`job ${job.id} started: DAgger`);

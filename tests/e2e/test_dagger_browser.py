@@ -7,7 +7,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from tests.conftest import record_demos, start_server, write_world
+from tests.conftest import get_json, record_demos, start_server, write_world
 from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
 
 
@@ -30,6 +30,9 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
             page.select_option("#dg-mode", "all")
             page.fill("#dg-epochs", "2")
             page.fill("#dg-val-steps", "15")
+            page.click(".dg-more summary")
+            page.fill("#dg-val-worlds", "tiny")
+            page.fill("#dg-val-starts", "0, 1")
             page.click("#dagger-start")
             page.wait_for_function(
                 "document.querySelectorAll('#dg-rounds tr').length === 2", timeout=240_000
@@ -54,6 +57,8 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
                 "document.querySelector('#result').textContent.includes('1 rounds, 20 frames')"
             )
             assert "best on validation: round 1" in page.inner_text("#result")
+            params = get_json(f"{base}/api/jobs/1")["params"]
+            assert (params["val_worlds"], params["val_starts"]) == (["tiny"], [0, 1])
             for width, height in ((1440, 900), (1024, 700)):
                 page.set_viewport_size({"width": width, "height": height})
                 page.wait_for_timeout(200)
