@@ -84,18 +84,23 @@ def _moves(base: str, metres: float = 0.2, timeout: float = 20) -> None:
     raise AssertionError(f"the robot did not move {metres} m in {timeout} s")
 
 
+PICTURE_WAIT_MS = 10_000
+
+
 def test_the_cameras_show_the_paused_robot_in_every_tab_at_once(
     server: str, browser: Browser
 ) -> None:
+    # Paused, the simulation renders nothing new: a picture can only be the frame the server
+    # hands each tab as it connects. The waits allow for a loaded machine; they time nothing.
     _pause(server)
     first = _open(browser, server)
-    first.wait_for_function(SHOWS_PICTURE, timeout=2000)
+    first.wait_for_function(SHOWS_PICTURE, timeout=PICTURE_WAIT_MS)
     first.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
     second = _open(browser, server)  # a watching tab, opened while nothing moves
-    second.wait_for_function(SHOWS_PICTURE, timeout=2000)
+    second.wait_for_function(SHOWS_PICTURE, timeout=PICTURE_WAIT_MS)
     assert second.inner_text("#seat").startswith("watching")
     second.reload(wait_until="load")
-    second.wait_for_function(SHOWS_PICTURE, timeout=2000)
+    second.wait_for_function(SHOWS_PICTURE, timeout=PICTURE_WAIT_MS)
     depth = second.evaluate(CAMERA_PIXELS.replace("cam-rgb", "cam-depth"))
     assert depth["spread"] > 60, "the depth panel shows the depth map"
     for page in (first, second):
