@@ -155,6 +155,7 @@ function modelRow(m) {
   const mm = m.metrics || {};
   const mse = mm.val_mse !== undefined && mm.val_mse !== null ? mm.val_mse.toFixed(1) : (mm.val_reconstruction_mse?.toFixed?.(3) ?? "–");
   const tr = row([m.id, m.kind, mse, pct(mm.val_command_accuracy), mm.train_frames ?? mm.frames ?? "–"]);
+  tr.children[0].className = "model-id";  // a long id wraps instead of widening the table
   if (m.shipped) tr.children[0].append(" ", shippedBadge());
   const td = el("td", undefined, "actions");
   const card = el("button", "Card"); card.title = "the model card: data, seed, how it was made, its evaluation";

@@ -149,6 +149,14 @@ def test_one_episode_warns_before_the_start_and_gives_an_amber_result(
     ae_chart = page.evaluate(_CHART_TEXT, "ae-chart")
     ctl_chart = page.evaluate(_CHART_TEXT, "ctl-chart")
     sideways = page.evaluate(_SCROLLS_SIDEWAYS)
+    page.wait_for_selector("#models td.actions a")  # the new model, with its Drive and Evaluate
+    fits = {}
+    for width, height in ((1024, 700), (1440, 900)):
+        page.set_viewport_size({"width": width, "height": height})
+        page.wait_for_timeout(200)
+        fits[width] = page.eval_on_selector(
+            "#models", "t => (d => d.scrollWidth <= d.clientWidth)(t.closest('.table-scroll'))"
+        )
     assert "40 training frames in 1 episode, 0 validation frames" in check, check
     assert check_amber and "too few for a controller with memory" in check
     assert "collect demonstrations with the expert" in check
@@ -159,6 +167,7 @@ def test_one_episode_warns_before_the_start_and_gives_an_amber_result(
     assert ae_chart["axes"] == ["epoch", "MSE (standardised depth²)"], ae_chart
     assert ctl_chart["axes"] == ["epoch", "loss: MSE (deg²)"], ctl_chart
     assert not sideways, "the page scrolls sideways at 1024 px"
+    assert fits == {1024: True, 1440: True}, f"every column of the models table shows: {fits}"
 
 
 def test_collect_with_the_expert_from_the_page(page: Page, server: str) -> None:
