@@ -9,11 +9,10 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import sync_playwright
 
 from rdlnav._net import free_port
 from tests.conftest import db_rows, get_json, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 # What a hostile page tries, each attempt reporting what it saw into window.results.
 ATTACK = """<!doctype html><script>
@@ -79,8 +78,7 @@ def test_a_foreign_page_cannot_drive_record_discard_or_read(server: tuple[str, P
     httpd, port = _serve_page(ATTACK % {"base": base})
     before = get_json(f"{base}/api/state")
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             # Another port of the same host is same-site; another name for it is cross-site.
             for origin in (f"http://127.0.0.1:{port}", f"http://localhost:{port}"):
                 page = browser.new_page()
@@ -104,6 +102,5 @@ def test_a_foreign_page_cannot_drive_record_discard_or_read(server: tuple[str, P
             )
             page.wait_for_timeout(500)
             assert get_json(f"{base}/api/state")["recording"] is not None
-            browser.close()
     finally:
         httpd.shutdown()

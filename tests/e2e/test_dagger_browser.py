@@ -5,10 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from playwright.sync_api import sync_playwright
-
 from tests.conftest import get_json, record_demos, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 
 def test_dagger_from_the_browser(tmp_path: Path) -> None:
@@ -17,8 +15,7 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
     proc, base = start_server(db=db, world=world, home=tmp_path)
     errors: list[str] = []
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1440, "height": 900})
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.goto(f"{base}/train")
@@ -67,7 +64,6 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
                     "#dg-results .table-scroll", "d => d.scrollWidth <= d.clientWidth"
                 )
                 assert fits, f"every column of the rounds table shows at {width} px"
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=10)

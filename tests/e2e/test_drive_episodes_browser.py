@@ -6,10 +6,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from playwright.sync_api import sync_playwright
-
 from tests.conftest import db_rows, get_json, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 # The frames cell of the episode's row in the table, or null before the row is there.
 FRAMES_CELL = (
@@ -21,8 +19,7 @@ FRAMES_CELL = (
 def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -> None:
     proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1400, "height": 850})
             page.goto(base + "/", wait_until="load")
             page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
@@ -52,7 +49,6 @@ def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -
                 ".some(td => td.textContent === 'complete')"
             )
             shown = int(page.evaluate(f"{cell}.textContent"))
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)

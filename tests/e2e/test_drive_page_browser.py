@@ -13,10 +13,10 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Browser, Page, sync_playwright
+from playwright.sync_api import Browser, Page
 
 from tests.conftest import get_json, record_demos, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 # The colour camera's pixels: how dark they are on average and how much they differ.
 CAMERA_PIXELS = """() => {
@@ -48,10 +48,8 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Browser]:
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    with chromium() as b:
         yield b
-        b.close()
 
 
 def _open(browser: Browser, base: str, width: int = 1400, height: int = 850) -> Page:

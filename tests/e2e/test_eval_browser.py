@@ -6,18 +6,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from playwright.sync_api import sync_playwright
-
 from tests.conftest import get_json, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 
 def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/eval")
             page.wait_for_selector("#worlds input[value='gen:101']")
@@ -53,7 +50,6 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
                 "th[data-row]", "ths => ths.map(t => t.textContent)"
             )
             caveat = page.inner_text("#caveat") if page.is_visible("#caveat") else ""
-            browser.close()
         jobs = get_json(f"{base}/api/jobs")
     finally:
         proc.terminate()
@@ -100,8 +96,7 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
         paper = next(k for k in kinds if k["paper"])
         ours = next(k for k in kinds if not k["paper"])
         doc = _table([(paper["kind"], paper["label"]), (ours["kind"], ours["label"])])
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.route(
                 "**/api/evaluations/table?*",
@@ -113,7 +108,6 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
             cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
             caveat_shown = page.is_visible("#caveat")
             worlds_shown = page.is_visible("#worlds-card")
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
@@ -139,8 +133,7 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
         doc["table"]["caveat"] = "Steps per run: every column 200; the paper's runs are 1,800."
         doc["world"] = "test"
         doc["per_world"] = {w: _world(doc["table"]) for w in ("test", "gen-101", "pooled")}
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1024, "height": 700})
             page.route(
                 "**/api/evaluations/table?*",
@@ -160,7 +153,6 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
             sideways = page.evaluate(
                 "document.documentElement.scrollWidth > document.documentElement.clientWidth"
             )
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)

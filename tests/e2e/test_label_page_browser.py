@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from tests.conftest import record_demos, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 SMALL = {"width": 1024, "height": 700}
 IN_VIEW = "#img-rgb, #img-depth, #map, #timeline"
@@ -50,8 +50,7 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
     record_demos(db, world)
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport=SMALL)
             page.goto(f"{base}/label")
             page.wait_for_selector("#episodes tr[data-id]")
@@ -73,7 +72,6 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
             empty_after = page.is_visible("#empty")
             images_after = page.evaluate(VISIBLE_IMAGES)
             sideways_after = page.evaluate(SIDEWAYS)
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
@@ -93,8 +91,7 @@ def test_images_map_and_timeline_share_the_screen(tmp_path: Path, db_url: str) -
     record_demos(db, world)
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             sizes = {}
             for size in (SMALL, {"width": 1440, "height": 900}, {"width": 1920, "height": 1080}):
                 page = browser.new_page(viewport=size)
@@ -109,7 +106,6 @@ def test_images_map_and_timeline_share_the_screen(tmp_path: Path, db_url: str) -
                     page.evaluate(SIDEWAYS),
                 )
                 page.close()
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
@@ -128,8 +124,7 @@ def test_the_legend_and_the_messages_say_what_a_label_means(tmp_path: Path, db_u
     record_demos(db, world)
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport=SMALL)
             page.goto(f"{base}/label?episode=1")
             page.wait_for_selector("#editor", state="visible")
@@ -155,7 +150,6 @@ def test_the_legend_and_the_messages_say_what_a_label_means(tmp_path: Path, db_u
             page.keyboard.press("ArrowRight")  # moving on: the last edit's message is gone
             page.wait_for_function("document.querySelector('#message').textContent === ''")
             moved = page.inner_text("#cursor")
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)

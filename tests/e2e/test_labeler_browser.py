@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from playwright.sync_api import sync_playwright
-
 from tests.conftest import get_json, record_demos, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 
 def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
@@ -16,8 +14,7 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
         recorded = get_json(f"{base}/api/episodes/1/tracks")["recorded"]
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1000})
             page.goto(f"{base}/label?episode=1")
             page.wait_for_function(
@@ -47,7 +44,6 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
                 "document.querySelector('#message').textContent"
                 ".startsWith('undone: frames 3–7 excluded')"
             )
-            browser.close()
         tracks = get_json(f"{base}/api/episodes/1/tracks")
         edits = get_json(f"{base}/api/episodes/1/edits")
     finally:

@@ -8,10 +8,10 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from tests.conftest import start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 TOKEN = "a-long-secret-for-the-browser-test"
 
@@ -22,8 +22,7 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str)
         with pytest.raises(urllib.error.HTTPError) as denied:
             urllib.request.urlopen(f"{base}/api/state", timeout=10)
         assert denied.value.code == 401
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1400, "height": 900})
             page.goto(base + "/train")
             page.wait_for_url("**/login?next=/train")
@@ -41,7 +40,6 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str)
             assert "rdlnav_session" not in page.evaluate("document.cookie")  # HttpOnly
             _logout_ends_the_session(page, base)
             _after_login_the_browser_stays_here(page, base)
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)

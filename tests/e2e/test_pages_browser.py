@@ -6,10 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from playwright.sync_api import sync_playwright
-
 from tests.conftest import get_json, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 PAGES = {
     "/": "Drive & record",
@@ -23,8 +21,7 @@ def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
     proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
     seen: dict[str, tuple[str, list[str], list[str], list[str]]] = {}
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             for path in PAGES:
                 page = browser.new_page(viewport={"width": 1400, "height": 900})
                 errors: list[str] = []
@@ -51,7 +48,6 @@ def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
                 bold = page.eval_on_selector_all("header nav b", "bs => bs.map(b => b.textContent)")
                 seen[path] = (page.inner_text("header h1"), links, bold, errors)
                 page.close()
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
@@ -68,8 +64,7 @@ def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str)
     try:
         kinds = get_json(f"{base}/api/kinds")
         default = get_json(f"{base}/api/training/defaults")["controller"]
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1400, "height": 900})
             page.goto(base + "/train")
             page.wait_for_function("document.querySelector('#controller').options.length > 0")
@@ -81,7 +76,6 @@ def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str)
             last = kinds[-1]
             page.select_option("#controller", last["kind"])
             last_help = page.inner_text("#controller-help")
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)

@@ -12,20 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from rdlnav.control import COMMANDS
 from tests.conftest import db_rows, get_json, start_server, write_world
+from tests.e2e.browser import chromium
 
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 LEFT = max(COMMANDS.values)  # the heading change, in degrees, of a control step with Left held
 _ATTEMPTS = 3  # drives the dead-man may stop on a starved machine before the test gives up
 
@@ -212,8 +204,7 @@ def _record(page: Page, base: str) -> tuple[int, int]:
 
 def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
     base, db = server
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    with chromium() as browser:
         page = browser.new_page(viewport={"width": 1400, "height": 850})
         page.goto(base + "/", wait_until="load")  # the page and its 3D view have loaded
         page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
@@ -233,7 +224,6 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
                 if attempt == _ATTEMPTS:
                     raise
         episode, steps = _record(page, base)
-        browser.close()
     frames = db_rows(
         db, 'select "index", t from frame where episode_id = :e order by "index"', e=episode
     )

@@ -7,10 +7,10 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from tests.conftest import get_json, record_demos, start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 # The text of each chart's axis titles and legend, read from uPlot's DOM.
 _CHART_TEXT = """(id) => {
@@ -63,8 +63,7 @@ def test_train_from_the_browser(tmp_path: Path, db_url: str) -> None:
     record_demos(db, world)
     proc, base = start_server(db=db, world=world, home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/train")
             page.wait_for_function("document.querySelector('#controller').options.length > 0")
@@ -87,7 +86,6 @@ def test_train_from_the_browser(tmp_path: Path, db_url: str) -> None:
             ae_chart = page.evaluate(_CHART_TEXT, "ae-chart")
             ctl_chart = page.evaluate(_CHART_TEXT, "ctl-chart")
             jobs = _job_rows(page)
-            browser.close()
         [job] = get_json(f"{base}/api/jobs")
     finally:
         proc.terminate()
@@ -120,13 +118,11 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 @pytest.fixture
 def page(server: str) -> Iterator[Page]:
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    with chromium() as browser:
         page = browser.new_page(viewport={"width": 1024, "height": 700})
         page.goto(f"{server}/train")
         page.wait_for_function("document.querySelector('#controller').options.length > 0")
         yield page
-        browser.close()
 
 
 def test_one_episode_warns_before_the_start_and_gives_an_amber_result(

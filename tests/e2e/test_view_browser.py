@@ -10,10 +10,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from tests.conftest import start_server, write_world
-from tests.e2e.test_teleop_browser import CHROMIUM, FLAGS
+from tests.e2e.browser import chromium
 
 BANDS = 8  # horizontal bands of the lower half of the view
 
@@ -22,12 +22,10 @@ BANDS = 8  # horizontal bands of the lower half of the view
 def drive_page(tmp_path: Path) -> Iterator[Page]:
     proc, base = start_server(db=tmp_path / "db.sqlite", world=write_world(tmp_path), home=tmp_path)
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        with chromium() as browser:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(base + "/", wait_until="load")
             yield page
-            browser.close()
     finally:
         proc.terminate()
         proc.wait(timeout=20)
