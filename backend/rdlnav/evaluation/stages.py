@@ -4,14 +4,12 @@ controller kind trained with every seed on them."""
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from functools import partial
-from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rdlnav.evaluation.executors import default_workers
+from rdlnav.evaluation.executors import default_workers, process_pool
 from rdlnav.learning.kinds import KINDS
 
 if TYPE_CHECKING:
@@ -165,7 +163,7 @@ def _train_rest(
             out.append(_train_one(j, str(db), str(models_dir)))
             log(f"trained {j.controller} seed {j.seed}")
         return out
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+    with process_pool(workers) as pool:
         futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
         for j, fut in zip(jobs, futures, strict=True):
             out.append(fut.result())
