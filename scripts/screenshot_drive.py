@@ -22,18 +22,12 @@ import urllib.request
 from pathlib import Path
 
 from playwright.sync_api import Error as PlaywrightError
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
+sys.path.insert(0, str(ROOT))  # the Chromium the browser tests drive
+from tests.e2e.browser import chromium  # noqa: E402
+
 # A camera canvas has drawn once it holds a pixel that is not transparent.
 _DRAWN = """id => {
   const c = document.getElementById(id);
@@ -127,11 +121,9 @@ def main() -> None:
         proc, base = _serve(Path(tmp))
         try:
             _call(f"{base}/api/drive", {"driver": "expert"})
-            with sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            with chromium() as browser:
                 page = browser.new_page(viewport={"width": 1440, "height": 900})
                 _shoot(page, base, args.out)
-                browser.close()
         finally:
             proc.terminate()
             proc.wait(timeout=30)
