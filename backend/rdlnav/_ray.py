@@ -15,13 +15,7 @@ def ensure_ray(address: str) -> None:
         return
     ray.init(
         address=address,
-        runtime_env={
-            "env_vars": {
-                "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-                # One task a core: llvmpipe renders in the task's thread (executors.one_core).
-                "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
-            }
-        },
+        runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}},
         log_to_driver=False,
         logging_level="ERROR",
     )

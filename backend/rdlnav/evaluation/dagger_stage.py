@@ -11,11 +11,13 @@ demonstrations plus what it recorded, and validates each round on the Train worl
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from rdlnav.evaluation.executors import default_workers, process_pool, run_many
+from rdlnav.evaluation.executors import default_workers, run_many
 from rdlnav.evaluation.progress import Tell
 from rdlnav.evaluation.run import RunSpec
 from rdlnav.evaluation.stats import summarize
@@ -98,7 +100,7 @@ def run_loops(
     n = workers or default_workers(len(todo))
     tell.log(f"dagger: {len(todo)} loops of {plan.rounds} rounds x {plan.frames_per_round} steps")
     args = (str(db), str(models_dir), str(worlds_dir))
-    with process_pool(n) as pool:
+    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(_loop, plan, m, *args) for m in todo]
         loops = []
         for m, f in zip(todo, futures, strict=True):

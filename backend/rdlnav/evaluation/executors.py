@@ -14,7 +14,7 @@ from typing import Any
 
 from rdlnav.evaluation.run import RunSpec, run_one
 
-__all__ = ["OnDone", "default_workers", "one_core", "process_pool", "run_many"]
+__all__ = ["OnDone", "default_workers", "run_many"]
 
 OnDone = Callable[[dict[str, Any]], None]
 
@@ -22,25 +22,6 @@ OnDone = Callable[[dict[str, Any]], None]
 def default_workers(n_runs: int) -> int:
     """One worker per core, no more than there are runs."""
     return max(1, min(n_runs, os.cpu_count() or 1))
-
-
-def one_core() -> None:
-    """Settings for a process that is one of a pool of workers, one per core.
-
-    Mesa's CPU rasteriser (llvmpipe) then draws in the rendering thread instead of starting a
-    thread per core in every worker: the pool is the parallelism. The pixels are the same;
-    two workers on two cores render about 5% faster. Set before the process's first render
-    (llvmpipe reads it when the GL display starts); a value the user set is kept.
-    """
-    os.environ.setdefault("LP_NUM_THREADS", "0")
-
-
-def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of `workers` spawned processes (nothing of this one's state inherited), each
-    set up by `one_core`."""
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=one_core
-    )
 
 
 def _in_order(specs: Sequence[RunSpec], on_done: OnDone | None) -> list[dict[str, Any]]:
@@ -58,7 +39,7 @@ def _in_pool(
 ) -> list[dict[str, Any]]:
     """Every run in a pool of `workers` spawned processes; results in spec order."""
     results: list[dict[str, Any] | None] = [None] * len(specs)
-    with process_pool(workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         futures = {pool.submit(run_one, spec): i for i, spec in enumerate(specs)}
         for fut in as_completed(futures):
             i = futures[fut]

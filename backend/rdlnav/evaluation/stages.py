@@ -4,12 +4,14 @@ controller kind trained with every seed on them."""
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from functools import partial
+from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rdlnav.evaluation.executors import default_workers, process_pool
+from rdlnav.evaluation.executors import default_workers
 from rdlnav.learning.kinds import KINDS
 
 if TYPE_CHECKING:
@@ -163,7 +165,7 @@ def _train_rest(
             out.append(_train_one(j, str(db), str(models_dir)))
             log(f"trained {j.controller} seed {j.seed}")
         return out
-    with process_pool(workers) as pool:
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
         for j, fut in zip(jobs, futures, strict=True):
             out.append(fut.result())

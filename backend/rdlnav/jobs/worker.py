@@ -136,15 +136,11 @@ def _eval_progress(run: dict[str, Any], runs: int) -> dict[str, Any]:
     }
 
 
-def _one_core() -> None:
-    """Torch on one thread, and the renderer too (`one_core`): a job has one core, and the
-    live simulation keeps the rest. Under load, two threads fighting for two busy cores
-    trained the autoencoder 9 times slower."""
+def _one_thread() -> None:
+    """Torch on one thread: a job has one core, and the live simulation keeps the rest. Under
+    load, two threads fighting for two busy cores trained the autoencoder 9 times slower."""
     import torch
 
-    from rdlnav.evaluation.executors import one_core
-
-    one_core()
     torch.set_num_threads(1)
 
 
@@ -156,7 +152,7 @@ def _run_eval(
     from rdlnav.learning import Cancelled
     from rdlnav.settings import get_settings
 
-    _one_core()
+    _one_thread()
     names = params.get("worlds") or [params["world"]]
     worlds = params.get("world_paths") or [params.get("world_path") or params["world"]]
     starts = params.get("starts")
@@ -193,7 +189,7 @@ def _run_train(
     """A training job: one TrainCfg from the job's parameters."""
     from rdlnav.learning import TrainCfg, train
 
-    _one_core()
+    _one_thread()
     record = train(
         TrainCfg.from_params(params),
         engine=engine,
@@ -210,7 +206,6 @@ def _run_collect(
     """A collect job: the noisy expert's demonstrations, recorded at simulation speed."""
     from rdlnav.jobs.collect import CollectCfg, run_collect
 
-    _one_core()
     cfg = CollectCfg.from_params(params)
     report({"phase": "collect", "log": f"collecting {cfg.frames} frames on {cfg.world}"})
     metrics, result = run_collect(
@@ -239,7 +234,7 @@ def _run_dagger(
     from rdlnav.jobs.dagger import run_dagger_job
     from rdlnav.settings import get_settings
 
-    _one_core()
+    _one_thread()
     return run_dagger_job(
         params | {"run": params.get("run") or f"job-{report.job_id}"},
         db_url=str(engine.url.render_as_string(hide_password=False)),
