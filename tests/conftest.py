@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -120,6 +121,29 @@ def start_server(
             time.sleep(0.3)
     proc.kill()
     raise AssertionError("rdlnav serve did not become healthy")
+
+
+@contextmanager
+def serving(
+    *,
+    db: Path | str,
+    world: Path | str,
+    home: Path,
+    token: str | None = None,
+    shipped: Path | None = None,
+) -> Iterator[str]:
+    """`start_server`'s base URL; the server is stopped on the way out (killed if it has not
+    stopped within 20 s, so that it never outlives the test)."""
+    proc, base = start_server(db=db, world=world, home=home, token=token, shipped=shipped)
+    try:
+        yield base
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
 
 
 def record_demos(db: Path | str, world_path: Path) -> None:

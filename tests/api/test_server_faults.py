@@ -11,7 +11,7 @@ from pathlib import Path
 
 import websockets
 
-from tests.conftest import assert_intact, db_rows, get_json, start_server, write_world
+from tests.conftest import assert_intact, db_rows, get_json, serving, start_server, write_world
 
 
 def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path, db_url: str) -> None:
@@ -22,12 +22,8 @@ def test_sigkill_while_recording_leaves_an_interrupted_episode(tmp_path: Path, d
     time.sleep(3.0)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    proc, base = start_server(db=db_url, world=world, home=tmp_path)
-    try:
+    with serving(db=db_url, world=world, home=tmp_path) as base:
         listed = {e["id"]: e for e in get_json(f"{base}/api/episodes")}
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert listed[episode]["status"] == "interrupted"
     assert listed[episode]["frames"] >= 4  # committed at least twice a second
     assert_intact(db_url)
@@ -47,8 +43,7 @@ async def _watch(url: str, seconds: float) -> list[dict]:
 
 
 def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path, db_url: str) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path) as base:
         get_json(f"{base}/api/drive", "POST", {"driver": "expert"})
         url = base.replace("http", "ws") + "/ws"
 
@@ -57,9 +52,6 @@ def test_three_tabs_watch_while_the_simulation_stays_real_time(tmp_path: Path, d
 
         tabs = asyncio.run(three())
         metrics = get_json(f"{base}/api/metrics")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     for states in tabs:
         assert len(states) > 60, "each tab gets the state stream at about 30 Hz"
         assert max(s["tabs"] for s in states) == 3

@@ -12,7 +12,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from rdlnav.api.ws import MAX_FRAME_BYTES
-from tests.conftest import start_server, write_world
+from tests.conftest import serving, start_server, write_world
 
 
 def _next(ws, kind: str) -> dict:  # noqa: ANN001
@@ -84,8 +84,7 @@ def test_tags_over_the_websocket_have_the_rest_api_limits(client: TestClient) ->
 def test_an_oversized_message_to_a_real_server_gets_an_error(tmp_path: Path) -> None:
     # uvicorn closes a connection on a message over its own limit; up to that limit, which is
     # far above the app's, a large message is answered like any other bad one.
-    proc, base = start_server(db=tmp_path / "ws.db", world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=tmp_path / "ws.db", world=write_world(tmp_path), home=tmp_path) as base:
         with connect(base.replace("http", "ws") + "/ws", max_size=None) as ws:
             for size in ((1 << 20) + 1, MAX_FRAME_BYTES):
                 ws.send("x" * size)
@@ -101,9 +100,6 @@ def test_an_oversized_message_to_a_real_server_gets_an_error(tmp_path: Path) -> 
                     ws.recv(timeout=10)
             except ConnectionClosed as closed:
                 assert closed.rcvd is not None and closed.rcvd.code == 1009
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
 
 
 def test_one_seat_watchers_cannot_drive_and_seat_hands_over(client: TestClient) -> None:

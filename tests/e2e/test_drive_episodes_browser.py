@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from tests.conftest import db_rows, get_json, start_server, write_world
+from tests.conftest import db_rows, get_json, serving, write_world
 from tests.e2e.browser import chromium
 
 # The frames cell of the episode's row in the table, or null before the row is there.
@@ -17,8 +17,7 @@ FRAMES_CELL = (
 
 
 def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1400, "height": 850})
             page.goto(base + "/", wait_until="load")
@@ -49,9 +48,6 @@ def test_the_recording_rows_frames_follow_the_hud(tmp_path: Path, db_url: str) -
                 ".some(td => td.textContent === 'complete')"
             )
             shown = int(page.evaluate(f"{cell}.textContent"))
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     [(stored,)] = db_rows(db_url, "select frames from episode where id = :e", e=episode)
     assert shown == stored >= 12, "after the stop the row shows the frames stored"
     assert empty == [8, "no episodes yet: press Enter to record one while you drive"], empty

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Browser, Page
 
-from tests.conftest import get_json, record_demos, start_server, write_world
+from tests.conftest import get_json, record_demos, serving, start_server, write_world
 from tests.e2e.browser import chromium
 
 # The colour camera's pixels: how dark they are on average and how much they differ.
@@ -230,10 +230,9 @@ def _train_shipped(home: Path, world: Path) -> tuple[str, str]:
 def test_watch_rdl_drives_the_shipped_model(tmp_path: Path, browser: Browser) -> None:
     world = write_world(tmp_path)
     shipped, newer = _train_shipped(tmp_path, world)
-    proc, base = start_server(
+    with serving(
         db=tmp_path / "drive.db", world=world, home=tmp_path, shipped=tmp_path / "shipped"
-    )
-    try:
+    ) as base:
         ids = [m["id"] for m in get_json(f"{base}/api/models")]
         assert shipped in ids and newer in ids
         page = _open(browser, base)
@@ -249,6 +248,3 @@ def test_watch_rdl_drives_the_shipped_model(tmp_path: Path, browser: Browser) ->
         page.wait_for_function("document.querySelector('#world').value === 'test'")
         _moves(base)
         page.context.close()
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)

@@ -6,14 +6,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tests.conftest import get_json, start_server, write_world
+from tests.conftest import get_json, serving, write_world
 from tests.e2e.browser import chromium
 
 
 def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/eval")
@@ -51,9 +50,6 @@ def test_evaluate_from_the_browser(tmp_path: Path, db_url: str) -> None:
             )
             caveat = page.inner_text("#caveat") if page.is_visible("#caveat") else ""
         jobs = get_json(f"{base}/api/jobs")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert empty_board == 11, "the leaderboard's empty row spans all its columns"
     assert first_row.startswith("Falling and losing balance (events)")
     assert board_heads == ["falls (events)", "too near (steps)", "lost (events)"]
@@ -90,8 +86,7 @@ def _world(table: dict) -> dict:
 
 
 def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url: str) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path) as base:
         kinds = get_json(f"{base}/api/kinds")
         paper = next(k for k in kinds if k["paper"])
         ours = next(k for k in kinds if not k["paper"])
@@ -108,9 +103,6 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
             cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
             caveat_shown = page.is_visible("#caveat")
             worlds_shown = page.is_visible("#worlds-card")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert not caveat_shown, "no caveat where the table says none"
     assert not worlds_shown, "no per-world table without evaluations on several worlds"
     assert heads == [
@@ -125,8 +117,7 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
 def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
     tmp_path: Path, db_url: str
 ) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path) as base:
         kinds = get_json(f"{base}/api/kinds")
         doc = _table([(k["kind"], k["label"]) for k in kinds] + [("expert", "Expert")])
         doc["table"]["steps"] = {c["key"]: [200] for c in doc["table"]["columns"]}
@@ -153,9 +144,6 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
             sideways = page.evaluate(
                 "document.documentElement.scrollWidth > document.documentElement.clientWidth"
             )
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert caveat == "Caveat: Steps per run: every column 200; the paper's runs are 1,800."
     assert first_head == f"{kinds[0]['label']} (2 runs × 200 steps)"
     assert world_heads[2:] == ["test (shown above)", "gen-101", "all worlds pooled"]

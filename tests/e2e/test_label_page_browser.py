@@ -8,7 +8,7 @@ from pathlib import Path
 
 from playwright.sync_api import Page
 
-from tests.conftest import record_demos, start_server, write_world
+from tests.conftest import record_demos, serving, write_world
 from tests.e2e.browser import chromium
 
 SMALL = {"width": 1024, "height": 700}
@@ -48,8 +48,7 @@ def _open_first_episode(page: Page) -> None:
 def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport=SMALL)
             page.goto(f"{base}/label")
@@ -72,9 +71,6 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
             empty_after = page.is_visible("#empty")
             images_after = page.evaluate(VISIBLE_IMAGES)
             sideways_after = page.evaluate(SIDEWAYS)
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert nothing["text"] == "no episode matches these filters"
     assert nothing["span"] == nothing["columns"] == 14, "the empty row spans the whole table"
     assert nothing["width"] > 0.95, f"it fills {nothing['width']:.0%} of the table's width"
@@ -89,8 +85,7 @@ def test_an_empty_state_until_an_episode_is_opened(tmp_path: Path, db_url: str) 
 def test_images_map_and_timeline_share_the_screen(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         with chromium() as browser:
             sizes = {}
             for size in (SMALL, {"width": 1440, "height": 900}, {"width": 1920, "height": 1080}):
@@ -106,9 +101,6 @@ def test_images_map_and_timeline_share_the_screen(tmp_path: Path, db_url: str) -
                     page.evaluate(SIDEWAYS),
                 )
                 page.close()
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     for width, (boxes, scrolled, sideways) in sizes.items():
         height = {1024: 700, 1440: 900, 1920: 1080}[width]
         assert scrolled == 0, f"{width} px: scrubbing scrolled the page"
@@ -122,8 +114,7 @@ def test_images_map_and_timeline_share_the_screen(tmp_path: Path, db_url: str) -
 def test_the_legend_and_the_messages_say_what_a_label_means(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport=SMALL)
             page.goto(f"{base}/label?episode=1")
@@ -150,9 +141,6 @@ def test_the_legend_and_the_messages_say_what_a_label_means(tmp_path: Path, db_u
             page.keyboard.press("ArrowRight")  # moving on: the last edit's message is gone
             page.wait_for_function("document.querySelector('#message').textContent === ''")
             moved = page.inner_text("#cursor")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     for words in ("−20 turn right", "0 straight", "+30 turn left", "heading change", "0.4 s"):
         assert words in legend, f"the legend says {words!r}: {legend!r}"
     assert relabelled.startswith("frames 0–2 labelled −20 turn right")

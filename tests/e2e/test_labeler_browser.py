@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.conftest import get_json, record_demos, start_server, write_world
+from tests.conftest import get_json, record_demos, serving, write_world
 from tests.e2e.browser import chromium
 
 
 def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         recorded = get_json(f"{base}/api/episodes/1/tracks")["recorded"]
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1000})
@@ -46,9 +45,6 @@ def test_relabel_a_range_with_the_keyboard(tmp_path: Path, db_url: str) -> None:
             )
         tracks = get_json(f"{base}/api/episodes/1/tracks")
         edits = get_json(f"{base}/api/episodes/1/edits")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert tracks["command"][3:8] == [30.0] * 5
     assert tracks["command"][:3] == recorded[:3] and tracks["command"][8:] == recorded[8:]
     assert tracks["recorded"] == recorded, "the recording itself never changes"

@@ -10,15 +10,14 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Page
 
-from tests.conftest import start_server, write_world
+from tests.conftest import serving, write_world
 from tests.e2e.browser import chromium
 
 TOKEN = "a-long-secret-for-the-browser-test"
 
 
 def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path, token=TOKEN)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path, token=TOKEN) as base:
         with pytest.raises(urllib.error.HTTPError) as denied:
             urllib.request.urlopen(f"{base}/api/state", timeout=10)
         assert denied.value.code == 401
@@ -40,9 +39,6 @@ def test_login_then_the_drive_page_and_3d_view_work(tmp_path: Path, db_url: str)
             assert "rdlnav_session" not in page.evaluate("document.cookie")  # HttpOnly
             _logout_ends_the_session(page, base)
             _after_login_the_browser_stays_here(page, base)
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
 
 
 def _logout_ends_the_session(page: Page, base: str) -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.conftest import get_json, start_server, write_world
+from tests.conftest import get_json, serving, start_server, write_world
 from tests.e2e.browser import chromium
 
 PAGES = {
@@ -60,8 +60,7 @@ def test_each_page_has_the_one_header(tmp_path: Path, db_url: str) -> None:
 
 
 def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str) -> None:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=db_url, world=write_world(tmp_path), home=tmp_path) as base:
         kinds = get_json(f"{base}/api/kinds")
         default = get_json(f"{base}/api/training/defaults")["controller"]
         with chromium() as browser:
@@ -76,9 +75,6 @@ def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str)
             last = kinds[-1]
             page.select_option("#controller", last["kind"])
             last_help = page.inner_text("#controller-help")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     assert options == [[k["kind"], k["label"]] for k in kinds]
     assert chosen == default, "the training default is chosen"
     assert shown_help == next(k["help"] for k in kinds if k["kind"] == default)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Page
 
-from tests.conftest import get_json, record_demos, start_server, write_world
+from tests.conftest import get_json, record_demos, serving, write_world
 from tests.e2e.browser import chromium
 
 # The text of each chart's axis titles and legend, read from uPlot's DOM.
@@ -61,8 +61,7 @@ def _job_rows(page: Page) -> list[list[str]]:
 def test_train_from_the_browser(tmp_path: Path, db_url: str) -> None:
     db, world = db_url, write_world(tmp_path)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp_path)
-    try:
+    with serving(db=db, world=world, home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1500, "height": 1100})
             page.goto(f"{base}/train")
@@ -87,9 +86,6 @@ def test_train_from_the_browser(tmp_path: Path, db_url: str) -> None:
             ctl_chart = page.evaluate(_CHART_TEXT, "ctl-chart")
             jobs = _job_rows(page)
         [job] = get_json(f"{base}/api/jobs")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
     model = job["result"]["model_id"]
     assert title == "1 · mlp" and bar == "100%" and cancel_hidden
     assert f"model {model} (mlp)" in result and "Drive with it" in result
@@ -108,12 +104,8 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     home = tmp_path_factory.mktemp("train-page")
     world = write_world(home)
     record_demos(home / "data.db", world)
-    proc, base = start_server(db=home / "data.db", world=world, home=home)
-    try:
+    with serving(db=home / "data.db", world=world, home=home) as base:
         yield base
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
 
 
 @pytest.fixture

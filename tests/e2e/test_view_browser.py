@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from playwright.sync_api import Page
 
-from tests.conftest import start_server, write_world
+from tests.conftest import serving, write_world
 from tests.e2e.browser import chromium
 
 BANDS = 8  # horizontal bands of the lower half of the view
@@ -20,15 +20,11 @@ BANDS = 8  # horizontal bands of the lower half of the view
 
 @pytest.fixture
 def drive_page(tmp_path: Path) -> Iterator[Page]:
-    proc, base = start_server(db=tmp_path / "db.sqlite", world=write_world(tmp_path), home=tmp_path)
-    try:
+    with serving(db=tmp_path / "db.sqlite", world=write_world(tmp_path), home=tmp_path) as base:
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(base + "/", wait_until="load")
             yield page
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
 
 
 def _view(page: Page) -> np.ndarray:

@@ -24,7 +24,7 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 from schemathesis import GenerationMode
 
-from tests.conftest import DB_KINDS, get_json, new_database, record_demos, start_server, write_world
+from tests.conftest import DB_KINDS, get_json, new_database, record_demos, serving, write_world
 
 FUZZ_EXAMPLES = int(os.environ.get("RDLNAV_FUZZ_EXAMPLES", "15"))
 # What a parameter or a JSON field may be sent besides what the schema allows.
@@ -41,12 +41,8 @@ def server(
     tmp = tmp_path_factory.mktemp("fuzz")
     db, world = new_database(request, request.param, tmp), write_world(tmp)
     record_demos(db, world)
-    proc, base = start_server(db=db, world=world, home=tmp)
-    try:
+    with serving(db=db, world=world, home=tmp) as base:
         yield base
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
 
 
 def test_no_request_gets_a_server_error(server: str) -> None:
