@@ -20,6 +20,7 @@ const panel = jobPanel({
   keep: (j) => j.kind === "eval",
   title: (job) => `${job.id} · ${job.params.model} on ${jobWorlds(job)}`,
   status: (job) => `${job.status}${job.error ? " · " + job.error : ""} · ${Math.round(100 * job.progress)}%`,
+  empty: "no evaluations yet: choose a model and worlds, then Start evaluation",
   cells: (j) => [j.id, j.params.model, jobWorlds(j), j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)} events/run` : (j.error || "")],
   onEnd: (job) => {
     panel.load();

@@ -131,6 +131,7 @@ const panel = jobPanel({
   title: (job) => `${job.id} · ${jobName(job)}`,
   status: jobStatus,
   cells: (j) => [j.id, jobName(j), j.status, progressText(j), outcome(j), new Date(j.created_at).toLocaleString()],
+  empty: "no jobs yet: collect demonstrations, or start a training or DAgger job",
   onJob: showResult,
   onEvent: onProgress,
   onStart: () => { charts.autoencoder.clear(); charts.controller.clear(); charts.controller.yTitle("loss"); },

@@ -2,7 +2,7 @@
 // events (title, progress bar, status, log, cancel) and list the page's jobs as rows, each row
 // kept current while its job runs.
 
-import { $, row, say } from "/static/lib/dom.js";
+import { $, el, row, say } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 
 /** Whether a job may still change: queued or running. */
@@ -26,11 +26,11 @@ const REFRESH_MS = 3000;  // the job list is reloaded this often while one of it
  * The panel with #job-title, #bar, #job-status, #cancel, #log and the #jobs table body.
  *
  * keep(job): which jobs the page lists; title(job), status(job): its heading and status line;
- * cells(job): one row's values; onJob(job): each job update, after the panel shows it;
- * onEvent(e): each progress event; onStart(job id): a job is about to be followed; onEnd(job):
- * the followed job has finished.
+ * cells(job): one row's values; empty: what the table says while it lists no job;
+ * onJob(job): each job update, after the panel shows it; onEvent(e): each progress event;
+ * onStart(job id): a job is about to be followed; onEnd(job): the followed job has finished.
  */
-export function jobPanel({ keep, title, status, cells, onJob, onEvent, onStart, onEnd }) {
+export function jobPanel({ keep, title, status, cells, empty, onJob, onEvent, onStart, onEnd }) {
   let source = null;
   let followed = null;
   let timer = null;
@@ -80,6 +80,11 @@ export function jobPanel({ keep, title, status, cells, onJob, onEvent, onStart, 
       tr.style.cursor = "pointer";
       tr.onclick = () => follow(j.id);
       $("jobs").appendChild(tr);
+    }
+    if (!jobs.length && empty) {
+      const td = el("td", empty, "empty-row");
+      td.colSpan = $("jobs").closest("table").querySelectorAll("thead th").length;
+      const tr = el("tr"); tr.appendChild(td); $("jobs").appendChild(tr);
     }
     if (jobs.some(active)) timer = setTimeout(() => load().catch((err) => say(err.message)), REFRESH_MS);
     return jobs;

@@ -103,6 +103,9 @@ def test_the_papers_numbers_stand_beside_the_papers_kinds(tmp_path: Path, db_url
             cells = page.eval_on_selector_all("#table-one td", "tds => tds.map(t => t.textContent)")
             caveat_shown = page.is_visible("#caveat")
             worlds_shown = page.is_visible("#worlds-card")
+            page.wait_for_selector("#jobs td.empty-row")
+            no_jobs = page.eval_on_selector("#jobs td", "td => [td.textContent, td.colSpan]")
+    assert no_jobs == ["no evaluations yet: choose a model and worlds, then Start evaluation", 6]
     assert not caveat_shown, "no caveat where the table says none"
     assert not worlds_shown, "no per-world table without evaluations on several worlds"
     assert heads == [

@@ -75,6 +75,9 @@ def test_the_training_page_offers_the_servers_kinds(tmp_path: Path, db_url: str)
             last = kinds[-1]
             page.select_option("#controller", last["kind"])
             last_help = page.inner_text("#controller-help")
+            page.wait_for_selector("#jobs td.empty-row")  # a new server has run no job
+            no_jobs = page.eval_on_selector("#jobs td", "td => [td.textContent, td.colSpan]")
+    assert no_jobs == ["no jobs yet: collect demonstrations, or start a training or DAgger job", 6]
     assert options == [[k["kind"], k["label"]] for k in kinds]
     assert chosen == default, "the training default is chosen"
     assert shown_help == next(k["help"] for k in kinds if k["kind"] == default)
