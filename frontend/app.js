@@ -2,7 +2,7 @@
 // viser draws the 3D view in the iframe (same origin, proxied by the app), so keys typed while
 // the 3D view has focus are captured as well.
 import { openCard } from "/static/lib/card.js";
-import { $, el, option, row, say, typing } from "/static/lib/dom.js";
+import { $, el, emptyRow, option, row, say, typing } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { mountNav } from "/static/lib/nav.js";
 
@@ -274,11 +274,7 @@ async function loadEpisodes() {
     tr.appendChild(replayCell(e));
     $("episodes").appendChild(tr);
   }
-  if (!rows.length) {
-    const td = el("td", "no episodes yet: press Enter to record one while you drive", "empty-row");
-    td.colSpan = document.querySelectorAll(".drive-page .episodes thead th").length;
-    const tr = el("tr"); tr.appendChild(td); $("episodes").appendChild(tr);
-  }
+  if (!rows.length) emptyRow($("episodes"), "no episodes yet: press Enter to record one while you drive");
 }
 
 async function loadModels() {

@@ -1,7 +1,7 @@
 // The labeler: episode table, then one episode's images, map and timeline, scrubbing and
 // keyboard labelling. Drawing lives in label/draw.js.
 
-import { $, el, row, say, typing } from "/static/lib/dom.js";
+import { $, el, emptyRow, row, say, typing } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 import { mountNav } from "/static/lib/nav.js";
 import { COLORS, FAILURE_COLORS, MISMATCH, drawColour, drawMap, drawTimeline, frameAt, heat } from "/static/label/draw.js";
@@ -77,16 +77,8 @@ async function loadTable() {
   }
   const open = episode ? ` · episode ${episode.id} open` : " · click a row to open it";
   $("episodes-summary").textContent = `${rows.length} shown${open}`;
-  if (!rows.length) body.appendChild(emptyRow(q.size > 1));
+  if (!rows.length) emptyRow(body, q.size > 1 ? "no episode matches these filters" : "no episodes yet: record one on the drive page");
   return rows;
-}
-
-/** The table's one row when it has none: a cell across every column that says why. */
-function emptyRow(filtered) {
-  const td = el("td", filtered ? "no episode matches these filters" : "no episodes yet: record one on the drive page", "empty-row");
-  td.colSpan = document.querySelectorAll("#episodes-table thead th").length;
-  const tr = el("tr"); tr.appendChild(td);
-  return tr;
 }
 
 const checked = () => [...document.querySelectorAll(".pick:checked")].map((c) => Number(c.value));

@@ -18,6 +18,14 @@ export function row(values) {
   return tr;
 }
 
+/** The one row of a table body that lists nothing: a cell across every column that says why. */
+export function emptyRow(tbody, text) {
+  const td = el("td", text, "empty-row");
+  td.colSpan = tbody.closest("table").querySelectorAll("thead th").length;
+  const tr = el("tr"); tr.appendChild(td);
+  tbody.appendChild(tr);
+}
+
 /** An <option> with this value and text (the value, when no text is given). */
 export function option(value, text = value) {
   const o = el("option", text);

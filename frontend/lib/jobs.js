@@ -2,7 +2,7 @@
 // events (title, progress bar, status, log, cancel) and list the page's jobs as rows, each row
 // kept current while its job runs.
 
-import { $, el, row, say } from "/static/lib/dom.js";
+import { $, emptyRow, row, say } from "/static/lib/dom.js";
 import { getJSON, postJSON } from "/static/lib/http.js";
 
 /** Whether a job may still change: queued or running. */
@@ -81,11 +81,7 @@ export function jobPanel({ keep, title, status, cells, empty, onJob, onEvent, on
       tr.onclick = () => follow(j.id);
       $("jobs").appendChild(tr);
     }
-    if (!jobs.length && empty) {
-      const td = el("td", empty, "empty-row");
-      td.colSpan = $("jobs").closest("table").querySelectorAll("thead th").length;
-      const tr = el("tr"); tr.appendChild(td); $("jobs").appendChild(tr);
-    }
+    if (!jobs.length && empty) emptyRow($("jobs"), empty);
     if (jobs.some(active)) timer = setTimeout(() => load().catch((err) => say(err.message)), REFRESH_MS);
     return jobs;
   }
