@@ -50,6 +50,29 @@ def test_rdl_is_an_elman_layer_of_24_logistic_units() -> None:
     assert torch.allclose(s1, expected) and torch.allclose(y, net.out(expected).squeeze(-1))
 
 
+def test_rdl_sequence_forward_is_its_step_run_frame_by_frame() -> None:
+    """Training runs whole windows through torch's tanh RNN; driving and the definition run
+    `step`. Outputs, carried state and gradients must be the same function."""
+    torch.manual_seed(0)
+    net = ElmanRDL(24, RDLCfg().hidden)
+    v, s0 = torch.randn(5, 30, 24), torch.rand(5, 24)
+    y, s = net(v, s0)
+    ys, state = [], s0
+    for t in range(v.shape[1]):
+        y_t, state = net.step(v[:, t], state)
+        ys.append(y_t)
+    y_ref = torch.stack(ys, dim=1)
+    assert y.shape == (5, 30) and s.shape == (5, 24)
+    assert torch.allclose(y, y_ref, atol=1e-6) and torch.allclose(s, state, atol=1e-6)
+    grads = []
+    for out in (y, y_ref):
+        net.zero_grad()
+        (out**2).sum().backward(retain_graph=True)
+        grads.append([p.grad.clone() for p in net.parameters()])
+    for fast, ref in zip(*grads, strict=True):
+        assert torch.allclose(fast, ref, rtol=1e-4, atol=1e-5)
+
+
 def test_sdl_weights_equal_numpy_least_squares() -> None:
     rng = np.random.default_rng(0)
     x = rng.normal(size=(500, 24)).astype(np.float32)

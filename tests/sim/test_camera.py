@@ -50,3 +50,34 @@ def test_depth_matches_mj_ray_between_half_and_five_metres(tiny_world, start: in
             checked += 1
     assert checked > 100
     sim.close()
+
+
+def test_terrain_beyond_the_depth_range_is_not_drawn_and_changes_no_feature() -> None:
+    """Tiles whose every point lies beyond the sensor's range are skipped; the depth grid and
+    the guideline features are the same as with them drawn, and fewer geoms are drawn."""
+    from pathlib import Path
+
+    from rdlnav.control import ExpertController
+    from rdlnav.sim.camera import RGBDCamera
+    from rdlnav.world import load_world
+
+    world = load_world("train", worlds_dir=Path(__file__).parents[2] / "worlds")
+    sim = Simulation(world)
+    every_tile = RGBDCamera(world, sim.model)  # culls terrain at the view range alone
+    expert = ExpertController(world)
+    obs = sim.reset(0)
+    fewer = 0
+    for _ in range(40):
+        obs = sim.step(expert.act(obs))
+        rgb, depth = (a.copy() for a in sim.camera.capture(sim.data))
+        drawn = sim.camera._scene.ngeom
+        rgb_all, depth_all = every_tile.capture(sim.data)
+        fewer += drawn < every_tile._scene.ngeom
+        near = depth < sim.cfg.perception.depth_max_m
+        assert np.array_equal(depth[near], depth_all[near])
+        assert bool((depth_all[~near] >= sim.cfg.perception.depth_max_m).all())
+        ours = sim.perception.compute(rgb, depth)
+        assert np.array_equal(ours.vector, sim.perception.compute(rgb_all, depth_all).vector)
+    assert fewer > 20, "the depth range should leave far tiles out of most frames"
+    every_tile.close()
+    sim.close()

@@ -1,8 +1,10 @@
 """The Kinect-like RGB-D camera: one render pass gives colour and metric depth.
 
 Created and used on the simulation thread only (it owns a GL context). Before each frame the
-terrain tiles outside the camera's view are moved to a hidden geom group, so the CPU rasteriser
-draws only what the camera can see; physics ignores geom groups.
+static geoms outside the camera's view are moved to a hidden geom group, so the CPU rasteriser
+draws only what the camera can see; physics ignores geom groups. Terrain tiles are also skipped
+once every point of them lies beyond the depth sensor's range: there they would only give
+depth readings that count as "far" either way.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ class RGBDCamera:
         *,
         camera: str = "kinect",
         cull_range_m: float = 9.0,
+        depth_range_m: float | None = None,
     ) -> None:
         require_gl()
         self._model = model
@@ -100,7 +103,16 @@ class RGBDCamera:
         self._cull_xy = np.array([(c.cx, c.cy) for c in items]).reshape(-1, 2)
         self._cull_r = np.array([c.radius for c in items])
         self._cull_group = model.geom_group[self._cull_ids].copy()
-        self.cull_range_m = cull_range_m
+        # How far each geom may be (its bounding circle's nearest point, in the ground plane)
+        # and still be drawn. Terrain: a point in view at ground distance d lies at a depth
+        # along the optical axis of at least d times the cosine of the widest angle in view
+        # (the image's corners), so past range / that cosine its depth is beyond the sensor's.
+        self._cull_range = np.full(len(items), cull_range_m)
+        if depth_range_m is not None:
+            hx, hy = (math.tan(math.radians(a / 2)) for a in self.intrinsics.fov_deg)
+            terrain_m = min(cull_range_m, depth_range_m * math.sqrt(1 + hx * hx + hy * hy))
+            tiles = {t.name for t in world.tiles}
+            self._cull_range[[c.name in tiles for c in items]] = terrain_m
 
     def _cull(self, data: mujoco.MjData) -> None:
         """Hide static geoms whose bounding circle lies outside the view (or beyond range)."""
@@ -113,7 +125,7 @@ class RGBDCamera:
         half_fov = math.radians(self.intrinsics.fov_deg[0] / 2)
         margin = np.arcsin(np.clip(self._cull_r / np.maximum(dist, 1e-6), 0, 1))
         near = dist < self._cull_r + 0.5
-        visible = near | ((dist < self.cull_range_m + self._cull_r) & (bearing < half_fov + margin))
+        visible = near | ((dist < self._cull_range + self._cull_r) & (bearing < half_fov + margin))
         self._model.geom_group[self._cull_ids] = np.where(visible, self._cull_group, _HIDDEN_GROUP)
 
     def capture(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

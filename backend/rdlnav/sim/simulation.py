@@ -102,15 +102,17 @@ class Simulation:
         self.cfg = cfg or SimCfg()
         self.model = world.compile()
         self.data = mujoco.MjData(self.model)
-        self.camera = RGBDCamera(world, self.model)
+        self.camera = RGBDCamera(
+            world, self.model, depth_range_m=self.cfg.perception.depth_max_m
+        )
         self.perception = Perception(self.cfg.perception)
         self.heading = HeadingController(self.cfg.drive)
         self.monitor = FailureMonitor(world.spec.failures)
         m = self.model
         root = m.joint("robot_root")
         self._qadr, self._vadr = int(root.qposadr[0]), int(root.dofadr[0])
-        self._left = [m.actuator(n).id for n in _WHEELS_LEFT]
-        self._right = [m.actuator(n).id for n in _WHEELS_RIGHT]
+        self._left = np.array([m.actuator(n).id for n in _WHEELS_LEFT])
+        self._right = np.array([m.actuator(n).id for n in _WHEELS_RIGHT])
         self._sensor = {
             n: (int(m.sensor(n).adr[0]), int(m.sensor(n).dim[0]))
             for n in ("imu_gyro", "imu_acc", "imu_quat")
@@ -197,17 +199,17 @@ class Simulation:
         )
 
     def _yaw(self) -> float:
-        w, x, y, z = self.data.qpos[self._qadr + 3 : self._qadr + 7]
+        w, x, y, z = self.data.qpos[self._qadr + 3 : self._qadr + 7].tolist()
         return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
     def _advance(self, seconds: float) -> None:
         m, d = self.model, self.data
-        for k in range(max(1, round(seconds / m.opt.timestep))):
-            if k % _CONTROL_EVERY == 0:  # the heading loop runs at 100 Hz
-                left, right = self.heading.wheel_speeds(self._yaw())
-                d.ctrl[self._left] = left
-                d.ctrl[self._right] = right
-            mujoco.mj_step(m, d)
+        n = max(1, round(seconds / m.opt.timestep))
+        for k in range(0, n, _CONTROL_EVERY):  # the heading loop runs at 100 Hz
+            left, right = self.heading.wheel_speeds(self._yaw())
+            d.ctrl[self._left] = left
+            d.ctrl[self._right] = right
+            mujoco.mj_step(m, d, min(_CONTROL_EVERY, n - k))
 
     @property
     def needs_recovery(self) -> bool:
