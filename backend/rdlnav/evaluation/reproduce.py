@@ -87,6 +87,9 @@ class ReproduceCfg:
     # (docs/notes/dagger.md); the gated loop is what the drive page records.
     dagger_mode: str = "all"
     dagger_val_starts: tuple[int, ...] = (1,)  # Train-world validation poses, each round
+    # A round's validation run: one lap of the Train world's 162 m route (about 0.16 m a
+    # step) and a little more, so that it meets every pit of the route once.
+    dagger_val_steps: int = 1100
     generated_worlds: tuple[str, ...] = ("gen:101", "gen:102", "gen:103")
 
 
@@ -103,6 +106,7 @@ QUICK = ReproduceCfg(
     dagger_controllers=(METHOD,),
     dagger_rounds=1,
     dagger_frames_per_round=120,
+    dagger_val_steps=150,
     generated_worlds=("gen:101",),
 )
 
@@ -298,7 +302,7 @@ def _dagger(
         episode_steps=cfg.episode_steps,
         mode=cfg.dagger_mode,
         val_starts=cfg.dagger_val_starts,
-        val_steps=cfg.eval_steps,
+        val_steps=cfg.dagger_val_steps,
         eval_steps=cfg.eval_steps,
         epochs=cfg.epochs,
         test_world=str(at.test),

@@ -129,6 +129,8 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
     best round on the Train world's validation.
     """
     worlds = _worlds_of(rounds)
+    val_steps = next((v.get("steps") for r in rounds for v in r.get("val") or []), None)
+    run = f"a seed's run of {val_steps} steps" if val_steps else "a seed's run"
     head = "| controller | round | frames added | takeover share | "
     head += "Train validation: falls / too far | "
     head += " | ".join(f"{w}: {ROWS[k].lower()}" for w in worlds for k in PAPER_ROWS) + " |"
@@ -140,7 +142,7 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
         "and trains again. Frames added: in that round (for \"best on validation\", in all "
         "the rounds up to the chosen one); takeover share: the share of the "
         "round's driven steps in which the expert took over; Train validation: the round's "
-        "models alone on the Train world (falls and steps too far, a seed's run, mean over "
+        f"models alone on the Train world (falls and steps too far, {run}, mean over "
         'seeds), which is what picks each seed\'s model. "best on validation" is, per seed, '
         "the round whose validation was best (falls + lost trajectories + "
         f"{OUT_OF_BAND_WEIGHT:g} x the share of "
