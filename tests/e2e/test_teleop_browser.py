@@ -19,7 +19,8 @@ from tests.conftest import db_rows, get_json, start_server, write_world
 from tests.e2e.browser import chromium
 
 LEFT = max(COMMANDS.values)  # the heading change, in degrees, of a control step with Left held
-_ATTEMPTS = 3  # drives the dead-man may stop on a starved machine before the test gives up
+_ATTEMPTS = 6  # drives the dead-man may stop on a starved machine before the test gives up (3 in
+# a row were stopped in a clean-clone run on a slow day, the other test process busy beside it)
 
 
 @pytest.fixture
