@@ -52,9 +52,10 @@ def test_depth_matches_mj_ray_between_half_and_five_metres(tiny_world, start: in
     sim.close()
 
 
-def test_terrain_beyond_the_depth_range_is_not_drawn_and_changes_no_feature() -> None:
-    """Tiles whose every point lies beyond the sensor's range are skipped; the depth grid and
-    the guideline features are the same as with them drawn, and fewer geoms are drawn."""
+def test_terrain_beyond_the_depth_range_is_skipped_and_a_drive_by_the_wall_sees_the_same() -> None:
+    """Tiles whose every point lies beyond the sensor's range are skipped: depth within range
+    is the same as with them drawn, and so is every feature of an expert drive by the wall
+    (far from the wall, a guideline beyond 7.3 m that far terrain hid can now show)."""
     from pathlib import Path
 
     from rdlnav.control import ExpertController

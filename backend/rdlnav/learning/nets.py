@@ -135,7 +135,7 @@ class ElmanRDL(nn.Module):
         """v: (batch, time, n_in) -> outputs (batch, time) and the last state.
 
         The same function as `step` applied frame by frame, run as torch's tanh RNN (one C++
-        loop instead of a Python one: about 3 times faster to train). With h = 2s - 1, the
+        loop instead of a Python one: about 2.4 times faster to train). With h = 2s - 1, the
         logistic unit sigmoid(z) = (1 + tanh(z / 2)) / 2 gives
         h_k = tanh(W_rec / 4 h_{k-1} + W_v / 2 v_k + b / 2 + W_rec 1 / 4),
         so the RNN's weights are computed from this layer's own parameters on every call and

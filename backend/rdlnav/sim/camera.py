@@ -4,7 +4,8 @@ Created and used on the simulation thread only (it owns a GL context). Before ea
 static geoms outside the camera's view are moved to a hidden geom group, so the CPU rasteriser
 draws only what the camera can see; physics ignores geom groups. Terrain tiles are also skipped
 once every point of them lies beyond the depth sensor's range: there they would only give
-depth readings that count as "far" either way.
+depth readings that count as "far" either way (in colour, the ground then ends there, and it no
+longer hides a guideline further off).
 """
 
 from __future__ import annotations
