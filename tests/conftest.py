@@ -19,7 +19,7 @@ from rdlnav._net import free_port
 from tests.clients import app_cfg
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Iterator, Sequence
 
     from fastapi.testclient import TestClient
 
@@ -80,11 +80,13 @@ def start_server(
     home: Path,
     token: str | None = None,
     shipped: Path | None = None,
+    args: Sequence[str] = (),
 ) -> tuple[subprocess.Popen, str]:
     """`rdlnav serve` in a child process on a free loopback port, once it is healthy.
 
     db: a SQLite file or a database URL; home: the folder for its models, evaluations and
-    exports (never the checkout's); shipped: the shipped models it installs (default none).
+    exports (never the checkout's); shipped: the shipped models it installs (default none);
+    args: more of `rdlnav serve`'s options.
     """
     port = free_port()
     proc = subprocess.Popen(
@@ -99,6 +101,7 @@ def start_server(
             str(db),
             "--world",
             str(world),
+            *args,
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

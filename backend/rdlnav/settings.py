@@ -7,10 +7,22 @@ from pathlib import Path
 
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-__all__ = ["PROJECT_ROOT", "Settings", "get_settings"]
+__all__ = [
+    "DEADMAN_MAX_S",
+    "DEADMAN_MIN_S",
+    "DEADMAN_S",
+    "PROJECT_ROOT",
+    "Settings",
+    "get_settings",
+]
 
 # The package lives in backend/rdlnav/ of the project; worlds/, datasets/, models/ sit beside it.
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
+
+# How long the driving tab may be silent (its heartbeat comes every 0.25 s) before keyboard
+# driving stops, and the range `rdlnav serve --deadman-s` accepts.
+DEADMAN_S = 1.0
+DEADMAN_MIN_S, DEADMAN_MAX_S = 0.5, 60.0
 
 
 class Settings(BaseSettings):

@@ -111,3 +111,19 @@ def test_failures_map_to_exit_codes(
 def test_a_missing_world_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main(["run", "--world", str(tmp_path / "nowhere.toml"), "--steps", "1"]) == 2
     assert capsys.readouterr().err.startswith("rdlnav: error: ")
+
+
+@pytest.mark.parametrize("seconds", ["0.1", "61", "nan", "inf", "soon"])
+def test_a_deadman_out_of_range_is_refused_by_name(
+    seconds: str, capsys: pytest.CaptureFixture
+) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["serve", "--deadman-s", seconds])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --deadman-s" in err and repr(seconds) in err and "0.5 to 60" in err
+
+
+def test_the_deadman_defaults_to_a_second() -> None:
+    assert _build_parser().parse_args(["serve"]).deadman_s == 1.0
+    assert _build_parser().parse_args(["serve", "--deadman-s", "4"]).deadman_s == 4.0

@@ -36,10 +36,12 @@ SHOWS_PICTURE = (
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """A server on the tiny world with three recorded episodes and no models."""
+    """A server on the tiny world with record_demos' three episodes, a fourth of REPLAY_FRAMES
+    to replay, and no models."""
     home = tmp_path_factory.mktemp("drive-page")
     world, db = write_world(home), home / "drive.db"
     record_demos(db, world)
+    _record_expert(db, world, REPLAY_FRAMES)
     proc, base = start_server(db=db, world=world, home=home)
     yield base
     proc.terminate()
@@ -50,6 +52,25 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 def browser() -> Iterator[Browser]:
     with chromium() as b:
         yield b
+
+
+# The replayed episode: 48 s at the tiny world's 0.4 s period. On a loaded machine a starved
+# browser took over 16 s (a 40-frame episode's length) from the replay's start to its Stop.
+REPLAY_FRAMES = 120
+
+
+def _record_expert(db: Path, world_path: Path, steps: int) -> None:
+    from rdlnav.control import ExpertController, rollout
+    from rdlnav.data import Recorder, make_engine
+    from rdlnav.sim import Simulation
+    from rdlnav.world import load_world
+
+    world = load_world(world_path)
+    sim, rec = Simulation(world), Recorder(make_engine(db))
+    rec.start(world="tiny", driver="expert", control_period_s=0.4, tags=["replay"])
+    rollout(sim, ExpertController(world, seed=4), steps=steps, on_step=rec.add)
+    rec.stop()
+    sim.close()
 
 
 def _open(browser: Browser, base: str, width: int = 1400, height: int = 850) -> Page:
@@ -135,20 +156,22 @@ def test_a_replay_says_so_and_stop_ends_it(server: str, browser: Browser) -> Non
     _pause(server)
     page = _open(browser, server)
     page.click("#intro-close")
-    page.click("#episodes tr[data-id='1'] button.replay")
+    page.click("#episodes tr[data-id='4'] button.replay")
     page.wait_for_selector("#replay-banner", state="visible")
-    _hud(page, "driver", "replay of episode 1")
+    _hud(page, "driver", "replay of episode 4")
     page.wait_for_function(
-        "/^replaying frame [0-9]+ of 40$/.test(document.querySelector('#hud-driving').textContent)"
+        f"/^replaying frame [0-9]+ of {REPLAY_FRAMES}$/"
+        ".test(document.querySelector('#hud-driving').textContent)"
     )
-    page.wait_for_function(
-        "/Replaying episode 1 · frame ([3-9]|[1-3][0-9]) of 40/"
+    page.wait_for_function(  # the banner counts the frames on
+        f"/Replaying episode 4 · frame ([3-9]|[1-9][0-9]+) of {REPLAY_FRAMES}/"
         ".test(document.querySelector('#replay-text').textContent)",
         timeout=20_000,
     )
     state = get_json(f"{server}/api/state")
-    assert state["replaying"] == 1 and state["replay"]["episode_id"] == 1
-    assert state["replay"]["frames"] == 40 and 1 <= state["replay"]["frame"] <= 40
+    assert state["replaying"] == 4 and state["replay"]["episode_id"] == 4
+    assert state["replay"]["frames"] == REPLAY_FRAMES
+    assert 1 <= state["replay"]["frame"] <= REPLAY_FRAMES
     speed = float(page.inner_text("#hud-speed").split()[0])
     assert speed > 0.05, "the HUD shows the replayed robot's speed"
     page.click("#replay-stop")

@@ -19,13 +19,22 @@ from tests.conftest import db_rows, get_json, start_server, write_world
 from tests.e2e.browser import chromium
 
 LEFT = max(COMMANDS.values)  # the heading change, in degrees, of a control step with Left held
-_ATTEMPTS = 6  # drives the dead-man may stop on a starved machine before the test gives up (3 in
-# a row were stopped in a clean-clone run on a slow day, the other test process busy beside it)
+# On a loaded 2-core machine the headless browser's timers run late: its 0.25 s heartbeats came
+# 0.6 to 2.7 s apart (the tab's own timestamps say so), and a 1 s dead-man stopped drive after
+# drive. What is tested here is the keyboard, not the dead-man (tests/api tests that), so the
+# server allows a slow link's silence, and a drive that is stopped all the same starts over.
+DEADMAN_S = 6
+_ATTEMPTS = 3  # drives the dead-man may stop before the test gives up
 
 
 @pytest.fixture
 def server(tmp_path: Path, db_url: str) -> Iterator[tuple[str, str]]:
-    proc, base = start_server(db=db_url, world=write_world(tmp_path), home=tmp_path)
+    proc, base = start_server(
+        db=db_url,
+        world=write_world(tmp_path),
+        home=tmp_path,
+        args=["--deadman-s", str(DEADMAN_S)],
+    )
     yield base, db_url
     proc.terminate()
     try:
@@ -36,7 +45,7 @@ def server(tmp_path: Path, db_url: str) -> Iterator[tuple[str, str]]:
 
 
 class _DeadMan(AssertionError):
-    """The dead-man stopped driving: a starved browser sent nothing for over a second."""
+    """The dead-man stopped driving: a starved browser sent nothing for DEADMAN_S seconds."""
 
 
 class _StateLog:
@@ -209,10 +218,8 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
         page = browser.new_page(viewport={"width": 1400, "height": 850})
         page.goto(base + "/", wait_until="load")  # the page and its 3D view have loaded
         page.wait_for_function("document.querySelector('#seat').textContent === 'you drive'")
-        # A CPU-only browser stalls for a moment while the 3D view compiles its shaders; a
-        # stall over a second trips the dead-man (rightly), so let it settle first. On a busy
-        # machine it can stall again later: the dead-man (tested in tests/api) then stops the
-        # robot, and the drive starts over.
+        # A CPU-only browser stalls for a moment while the 3D view compiles its shaders; let
+        # it settle first. Should it stall past the dead-man later, the drive starts over.
         page.frame_locator("#viser").get_by_text("Connected").wait_for(timeout=30_000)
         page.wait_for_timeout(2000)
         for attempt in range(1, _ATTEMPTS + 1):

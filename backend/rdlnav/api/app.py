@@ -48,7 +48,7 @@ from rdlnav.data import (
 from rdlnav.jobs import LocalExecutor, mark_interrupted_jobs
 from rdlnav.learning.shipped import install_shipped
 from rdlnav.live import LiveCfg, LiveSession
-from rdlnav.settings import PROJECT_ROOT, get_settings
+from rdlnav.settings import DEADMAN_S, PROJECT_ROOT, get_settings
 from rdlnav.viewer import ViewerStreamer
 
 __all__ = ["AppCfg", "create_app"]
@@ -73,6 +73,8 @@ class AppCfg:
     allowed_hosts: tuple[str, ...] = ()
     # Models that come with the project, copied into the models folder at start (serve: yes).
     shipped_dir: Path | None = None
+    # How long the driving tab may be silent before keyboard driving stops (ws.py).
+    deadman_s: float = DEADMAN_S
 
 
 def create_app(cfg: AppCfg) -> FastAPI:
@@ -131,7 +133,7 @@ def _start(app: FastAPI, cfg: AppCfg) -> None:
     live.start()
     streamer = ViewerStreamer(server, live)
     streamer.start()
-    hub = ClientHub(live)
+    hub = ClientHub(live, deadman_s=cfg.deadman_s)
     hub.start()
     app.state.engine, app.state.live, app.state.hub = engine, live, hub
     app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer

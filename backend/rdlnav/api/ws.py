@@ -44,6 +44,7 @@ from rdlnav.api.schemas import Tags
 from rdlnav.data import StorageError
 from rdlnav.live import CameraFrame, LiveSession, SessionError
 from rdlnav.live import commands as cmd
+from rdlnav.settings import DEADMAN_S
 from rdlnav.world import WorldFileError
 
 __all__ = ["MAX_FRAME_BYTES", "MAX_MESSAGE_BYTES", "ClientHub"]
@@ -146,7 +147,7 @@ class ClientHub:
     """
 
     def __init__(
-        self, live: LiveSession, *, check_hz: float = 30.0, deadman_s: float = 1.0
+        self, live: LiveSession, *, check_hz: float = 30.0, deadman_s: float = DEADMAN_S
     ) -> None:
         self.live = live
         self.check_hz, self.deadman_s = check_hz, deadman_s

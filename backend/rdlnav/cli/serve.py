@@ -7,6 +7,7 @@ import ipaddress
 from typing import TYPE_CHECKING, Any
 
 from rdlnav.cli.args import add_db, add_world, database, fail
+from rdlnav.settings import DEADMAN_MAX_S, DEADMAN_MIN_S, DEADMAN_S
 
 if TYPE_CHECKING:
     from rdlnav.settings import Settings
@@ -29,7 +30,27 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0,
         help="loopback port of the internal 3D-view server (default: any free)",
     )
+    serve.add_argument(
+        "--deadman-s",
+        type=_deadman_seconds,
+        default=DEADMAN_S,
+        metavar="S",
+        help=f"seconds the driving tab may be silent before keyboard driving stops (default "
+        f"{DEADMAN_S:g}; its heartbeat comes every 0.25 s: raise this for a slow link)",
+    )
     serve.set_defaults(func=_serve)
+
+
+def _deadman_seconds(text: str) -> float:
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = float("nan")
+    if not DEADMAN_MIN_S <= seconds <= DEADMAN_MAX_S:  # also refuses nan
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of seconds from {DEADMAN_MIN_S:g} to {DEADMAN_MAX_S:g}"
+        )
+    return seconds
 
 
 def _is_loopback(host: str) -> bool:
@@ -90,6 +111,7 @@ def _serve(args: argparse.Namespace) -> int:
             token=settings.token or None,
             allowed_hosts=_allowed_hosts(args.host, settings),
             shipped_dir=settings.shipped_models_dir,
+            deadman_s=args.deadman_s,
         )
     )
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
