@@ -134,10 +134,13 @@ def serving(
     home: Path,
     token: str | None = None,
     shipped: Path | None = None,
+    args: Sequence[str] = (),
 ) -> Iterator[str]:
     """`start_server`'s base URL; the server is stopped on the way out (killed if it has not
     stopped within 20 s, so that it never outlives the test)."""
-    proc, base = start_server(db=db, world=world, home=home, token=token, shipped=shipped)
+    proc, base = start_server(
+        db=db, world=world, home=home, token=token, shipped=shipped, args=args
+    )
     try:
         yield base
     finally:

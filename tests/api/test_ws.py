@@ -11,10 +11,8 @@ from fastapi.testclient import TestClient
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from rdlnav.api import create_app
 from rdlnav.api.ws import MAX_FRAME_BYTES
-from tests.clients import app_cfg
-from tests.conftest import serving, start_server, write_world
+from tests.conftest import get_json, serving, start_server, write_world
 
 
 def _next(ws, kind: str) -> dict:  # noqa: ANN001
@@ -136,25 +134,19 @@ def test_holding_left_turns_left_and_silence_stops_the_robot(client: TestClient)
         assert s["driving"] is False and s["keys"] == []
 
 
-def test_a_longer_deadman_lets_a_slow_tab_drive_on(tmp_path: Path) -> None:
-    # `rdlnav serve --deadman-s 3`: 1.6 s without a heartbeat (which stops driving with the
-    # default second, above) is a slow link; past 3 s the robot stops.
-    app = create_app(
-        app_cfg(
-            world=str(write_world(tmp_path)),
-            db=tmp_path / "d.db",
-            models_dir=tmp_path / "m",
-            deadman_s=3.0,
-        )
-    )
-    with TestClient(app) as client, client.websocket_connect("/ws") as ws:
-        _next(ws, "hello")
-        ws.send_json({"type": "action", "action": "start"})
-        _next(ws, "ok")
-        time.sleep(1.6)
-        assert client.get("/api/state").json()["driving"] is True
-        time.sleep(2.0)
-        assert client.get("/api/state").json()["driving"] is False
+def test_serve_deadman_s_lets_a_slow_tab_drive_on(tmp_path: Path) -> None:
+    # 1.6 s without a heartbeat stops driving with the default second (above); with
+    # `rdlnav serve --deadman-s 3` it is a slow link, and past 3 s the robot stops.
+    world = write_world(tmp_path)
+    args = ["--deadman-s", "3"]
+    with serving(db=tmp_path / "d.db", world=world, home=tmp_path, args=args) as base:
+        with connect(base.replace("http", "ws") + "/ws") as ws:
+            ws.send(json.dumps({"type": "action", "action": "start"}))
+            assert _reply(ws.recv, ("ok", "error"))["type"] == "ok"
+            time.sleep(1.6)
+            assert get_json(f"{base}/api/state")["driving"] is True
+            time.sleep(2.0)
+            assert get_json(f"{base}/api/state")["driving"] is False
 
 
 def test_discard_needs_confirmation_and_deletes_the_episode(client: TestClient) -> None:

@@ -13,11 +13,11 @@ import pytest
 from rdlnav._numerics import PINS, _cpu_flags
 
 # Imports rdlnav first, as every entry point does, then torch: the kernels torch then uses.
-PROBE = (
-    "import json, os, rdlnav, torch\n"
-    "print(json.dumps({'capability': torch.backends.cpu.get_cpu_capability(),"
-    " 'env': {k: os.environ.get(k) for k in %r}}))" % sorted(PINS)
-)
+PROBE = f"""
+import json, os, rdlnav, torch
+env = {{k: os.environ.get(k) for k in {sorted(PINS)!r}}}
+print(json.dumps({{"capability": torch.backends.cpu.get_cpu_capability(), "env": env}}))
+"""
 
 
 def _probe(**env: str) -> dict:
