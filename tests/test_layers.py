@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1] / "backend" / "rdlnav"
 
 # Bottom to top. A module may import its own package and any package of a lower layer.
 LAYERS: list[set[str]] = [
-    {"settings", "_gl", "_net", "_ray", "_lazy"},
+    {"settings", "_gl", "_numerics", "_net", "_ray", "_lazy"},
     {"world", "perception"},
     {"sim"},
     {"control", "data"},

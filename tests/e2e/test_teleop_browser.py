@@ -21,9 +21,10 @@ from tests.e2e.browser import chromium
 LEFT = max(COMMANDS.values)  # the heading change, in degrees, of a control step with Left held
 # On a loaded 2-core machine the headless browser's timers run late: its 0.25 s heartbeats came
 # 0.6 to 2.7 s apart (the tab's own timestamps say so), and a 1 s dead-man stopped drive after
-# drive. What is tested here is the keyboard, not the dead-man (tests/api tests that), so the
-# server allows a slow link's silence, and a drive that is stopped all the same starts over.
-DEADMAN_S = 6
+# drive; on a machine loaded further, 6 s stopped a recording mid-step (a frame 0.2 s after the
+# one before). What is tested here is the keyboard, not the dead-man (tests/api tests that), so
+# the server allows a long silence, and a drive that is stopped all the same starts over.
+DEADMAN_S = 30
 _ATTEMPTS = 3  # drives the dead-man may stop before the test gives up
 
 
