@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from rdlnav._numerics import PINS, cpu_model
+from rdlnav._numerics import PINS, cpu_model, numpy_simd
 from rdlnav.evaluation.stats import summarize
 from rdlnav.evaluation.table import PAPER, check_claim, table_one
 
@@ -29,8 +29,10 @@ def environment() -> dict[str, Any]:
         "platform": platform.platform(),
         "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
-        # The instruction set torch's kernels ran on, and the pins that chose it (_numerics.py).
+        # The instruction sets torch's and NumPy's kernels ran on, and the pins that chose them
+        # (_numerics.py).
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "numpy_simd": numpy_simd(),
         "cpu_kernel_pins": {name: os.environ[name] for name in PINS if name in os.environ},
         "torch": torch.__version__,
         "mujoco": mujoco.__version__,
