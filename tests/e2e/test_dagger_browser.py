@@ -5,8 +5,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from playwright.sync_api import TimeoutError as PageTimeout
+
 from tests.conftest import get_json, record_demos, start_server, write_world
 from tests.e2e.browser import chromium
+
+
+def _job_state(base: str) -> str:
+    """Where the job stands, as the server has it: what a timeout's message should say."""
+    job = get_json(f"{base}/api/jobs/1")
+    keys = ("status", "phase", "progress", "error", "created_at", "started_at", "finished_at")
+    return "the job: " + ", ".join(f"{k}={job.get(k)!r}" for k in keys)
 
 
 def test_dagger_from_the_browser(tmp_path: Path) -> None:
@@ -31,9 +40,12 @@ def test_dagger_from_the_browser(tmp_path: Path) -> None:
             page.fill("#dg-val-worlds", "tiny")
             page.fill("#dg-val-starts", "0, 1")
             page.click("#dagger-start")
-            page.wait_for_function(
-                "document.querySelectorAll('#dg-rounds tr').length === 2", timeout=240_000
-            )
+            try:
+                page.wait_for_function(
+                    "document.querySelectorAll('#dg-rounds tr').length === 2", timeout=240_000
+                )
+            except PageTimeout:
+                raise AssertionError(f"no round 1 after 240 s; {_job_state(base)}") from None
             page.wait_for_function(
                 "document.querySelector('#dg-job').textContent.includes('succeeded')"
             )
