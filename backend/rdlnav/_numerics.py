@@ -18,7 +18,7 @@ import os
 import platform
 from pathlib import Path
 
-__all__ = ["PINS", "cpu_model", "numpy_simd", "pin_cpu_kernels"]
+__all__ = ["PINS", "cpu_model", "cpu_signature", "numpy_simd", "pin_cpu_kernels"]
 
 # torch's own kernels, MKL (conditional numerical reproducibility), oneDNN, Mesa's CPU
 # detection ("avx" clears AVX-512 only and keeps AVX2 and FMA) and NumPy's run-time dispatch
@@ -52,6 +52,21 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or "unknown"
+
+
+def cpu_signature() -> dict[str, object]:
+    """What tells two x86-64 CPUs apart for the kernels: family, model and stepping (the same
+    model name covers several generations), and the vector instruction sets they offer."""
+    fields: dict[str, str] = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
+    except OSError:
+        pass
+    vector = sorted(f for f in _cpu_flags() if f.startswith(("avx", "fma", "sse4")))
+    ident = " ".join(f"{k} {fields[k]}" for k in ("cpu family", "model", "stepping") if k in fields)
+    return {"id": ident or platform.processor() or "unknown", "vector_flags": vector}
 
 
 def pin_cpu_kernels() -> dict[str, str]:

@@ -88,6 +88,8 @@ def test_a_results_file_names_the_instruction_sets_its_numbers_came_from() -> No
     from rdlnav.evaluation.results import environment
 
     env = environment()
+    assert {"avx2", "fma"} <= set(env["cpu_signature"]["vector_flags"])
+    assert env["cpu_signature"]["id"]
     assert env["torch_cpu_capability"] == "AVX2"
     assert env["cpu_kernel_pins"] == PINS
     # NumPy keeps its AVX2 targets and leaves its AVX-512 ones.

@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from rdlnav._numerics import PINS, cpu_model, numpy_simd
+from rdlnav._numerics import PINS, cpu_model, cpu_signature, numpy_simd
 from rdlnav.evaluation.stats import summarize
 from rdlnav.evaluation.table import PAPER, check_claim, table_one
 
@@ -28,6 +28,7 @@ def environment() -> dict[str, Any]:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "cpu": cpu_model(),
+        "cpu_signature": cpu_signature(),
         "cpu_count": os.cpu_count(),
         # The instruction sets torch's and NumPy's kernels ran on, and the pins that chose them
         # (_numerics.py).
