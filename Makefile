@@ -38,7 +38,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check backend tests
-	MUJOCO_GL=egl $(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadgroup
+	MUJOCO_GL=egl $(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
 lint: $(STAMP)
 	$(BIN)/ruff check backend tests
