@@ -20,17 +20,22 @@ print(json.dumps({{"capability": torch.backends.cpu.get_cpu_capability(), "env":
 """
 
 
-def _probe(**env: str) -> dict:
+def _last_line(code: str, **env: str) -> str:
+    """The last line `code` prints in a fresh interpreter with the pins unset, then `env`."""
     base = {k: v for k, v in os.environ.items() if k not in PINS}
     out = subprocess.run(
-        [sys.executable, "-c", PROBE],
+        [sys.executable, "-c", code],
         env=base | env,
         capture_output=True,
         text=True,
         check=True,
-        timeout=120,
+        timeout=300,
     ).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    return out.strip().splitlines()[-1]
+
+
+def _probe(**env: str) -> dict:
+    return json.loads(_last_line(PROBE, **env))
 
 
 @pytest.mark.skipif(not {"avx2", "fma"} <= _cpu_flags(), reason="this CPU has no AVX2")
@@ -56,16 +61,7 @@ print(h.hexdigest())
 
 
 def _frames(**env: str) -> str:
-    base = {k: v for k, v in os.environ.items() if k not in PINS}
-    out = subprocess.run(
-        [sys.executable, "-c", FRAMES],
-        env=base | env,
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=300,
-    ).stdout
-    return out.strip().splitlines()[-1]
+    return _last_line(FRAMES, **env)
 
 
 @pytest.mark.skipif(not {"avx2", "fma"} <= _cpu_flags(), reason="this CPU has no AVX2")
