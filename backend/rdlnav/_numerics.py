@@ -32,39 +32,34 @@ PINS = {
 }
 
 
-def _cpu_flags() -> set[str]:
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's fields in /proc/cpuinfo (none where there is no such file)."""
+    fields: dict[str, str] = {}
     try:
         text = Path("/proc/cpuinfo").read_text()
     except OSError:
-        return set()
+        return fields
     for line in text.splitlines():
-        if line.startswith("flags"):
-            return set(line.partition(":")[2].split())
-    return set()
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    return fields
+
+
+def _cpu_flags() -> set[str]:
+    return set(_cpuinfo().get("flags", "").split())
 
 
 def cpu_model() -> str:
     """The CPU's model name as the system states it (the platform's processor elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.partition(":")[2].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+    return _cpuinfo().get("model name") or platform.processor() or "unknown"
 
 
 def cpu_signature() -> dict[str, object]:
     """What tells two x86-64 CPUs apart for the kernels: family, model and stepping (the same
     model name covers several generations), and the vector instruction sets they offer."""
-    fields: dict[str, str] = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            fields.setdefault(key.strip(), value.strip())
-    except OSError:
-        pass
-    vector = sorted(f for f in _cpu_flags() if f.startswith(("avx", "fma", "sse4")))
+    fields = _cpuinfo()
+    flags = fields.get("flags", "").split()
+    vector = sorted(f for f in flags if f.startswith(("avx", "fma", "sse4")))
     ident = " ".join(f"{k} {fields[k]}" for k in ("cpu family", "model", "stepping") if k in fields)
     return {"id": ident or platform.processor() or "unknown", "vector_flags": vector}
 
