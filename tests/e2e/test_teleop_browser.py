@@ -15,14 +15,14 @@ import pytest
 from playwright.sync_api import Page
 
 from rdlnav.control import COMMANDS
+from rdlnav.sim import SimCfg
 from tests.conftest import db_rows, get_json, start_server, write_world
 from tests.e2e.browser import chromium
 
 LEFT = max(COMMANDS.values)  # the heading change, in degrees, of a control step with Left held
 # On a loaded 2-core machine the headless browser's timers run late: its 0.25 s heartbeats came
 # 0.6 to 2.7 s apart (the tab's own timestamps say so), and a 1 s dead-man stopped drive after
-# drive; on a machine loaded further, 6 s stopped a recording mid-step (a frame 0.2 s after the
-# one before). What is tested here is the keyboard, not the dead-man (tests/api tests that), so
+# drive. What is tested here is the keyboard, not the dead-man (tests/api tests that), so
 # the server allows a long silence, and a drive that is stopped all the same starts over.
 DEADMAN_S = 30
 _ATTEMPTS = 3  # drives the dead-man may stop before the test gives up
@@ -234,7 +234,10 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
                     raise
         episode, steps = _record(page, base)
     frames = db_rows(
-        db, 'select "index", t from frame where episode_id = :e order by "index"', e=episode
+        db,
+        'select "index", t, reset, falling, lost_trajectory from frame'
+        ' where episode_id = :e order by "index"',
+        e=episode,
     )
     [(operator, status, period)] = db_rows(
         db, "select operator, status, control_period_s from episode where id = :e", e=episode
@@ -242,5 +245,28 @@ def test_hold_left_turns_and_enter_records(server: tuple[str, str]) -> None:
     assert operator == "e2e" and status == "complete"
     # One frame per control step driven between the two Enters, none skipped or doubled.
     assert 6 <= len(frames) <= steps
-    assert [i for i, _ in frames] == list(range(len(frames)))
-    assert np.allclose(np.diff([t for _, t in frames]), period)
+    assert [i for i, *_ in frames] == list(range(len(frames)))
+    _check_spacing(frames, period)
+
+
+def _check_spacing(frames: list[tuple], period: float) -> None:
+    """Frames are one control period apart, except across the supervisor's reset.
+
+    A step that ends in a fall or a lost trajectory is recorded with its failure, and the
+    robot is put back on the route and left to settle (SimCfg.settle_s) before the next step
+    starts; that step's frame is marked `reset`. Wherever the robot drove off during the
+    recording, the recording must say so this way and in no other.
+    """
+    settle = SimCfg().settle_s
+    for (i, t0, was_reset, fell, lost), (_, t1, reset, _, _) in pairwise(frames):
+        gap, failed = t1 - t0, (fell or lost) and not was_reset  # a reset frame starts a step
+        if reset:
+            assert failed, f"frame {i + 1} is a reset, but frame {i} records no failure"
+            assert math.isclose(gap, settle, abs_tol=1e-6), (
+                f"frames {i} and {i + 1} across a reset are {gap:.3f} s apart (settle {settle} s)"
+            )
+        else:
+            assert not failed, f"frame {i} records a failure, and no reset follows"
+            assert math.isclose(gap, period, abs_tol=1e-6), (
+                f"frames {i} and {i + 1} are {gap:.3f} s apart (control period {period} s)"
+            )
