@@ -16,6 +16,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet torch==2.13.0
 	$(BIN)/pip install --quiet -e '.[test]'
+	# robomimic's dataset module, for the test that loads our HDF5 export with it: its own
+	# dependency list would pull another torch, and the module needs only ours and h5py.
+	$(BIN)/pip install --quiet --no-deps robomimic==0.3.0 termcolor==3.4.0
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -76,8 +76,8 @@ def test_hdf5_as_robomimic_reads_it(edited_db: str, tmp_path: Path) -> None:
 def test_robomimic_sequence_dataset_loads_the_export(edited_db: str, tmp_path: Path) -> None:
     rm_dataset = pytest.importorskip(
         "robomimic.utils.dataset",
-        reason="robomimic is not installed (`pip install --no-deps robomimic termcolor` works "
-        "with this torch)",
+        reason="robomimic is not installed (`make install` puts it in the venv with "
+        "`pip install --no-deps robomimic==0.3.0 termcolor==3.4.0`)",
     )
     import robomimic.utils.obs_utils as obs_utils
 
