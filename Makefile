@@ -10,14 +10,15 @@ COMPOSE_SCHEMA := /usr/lib/python3/dist-packages/compose/config/compose_spec.jso
 
 .PHONY: install run test lint bench system-deps
 
+# robomimic goes in without its dependencies, for the test that loads our HDF5 export with its
+# dataset module: its own dependency list would pull another torch, the module needs only ours
+# and h5py.
 $(STAMP): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet torch==2.13.0
 	$(BIN)/pip install --quiet -e '.[test]'
-	# robomimic's dataset module, for the test that loads our HDF5 export with it: its own
-	# dependency list would pull another torch, and the module needs only ours and h5py.
 	$(BIN)/pip install --quiet --no-deps robomimic==0.3.0 termcolor==3.4.0
 	touch $(STAMP)
 
