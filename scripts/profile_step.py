@@ -4,8 +4,9 @@ render, the read-back of the pixels, the physics, the perception and the network
     MUJOCO_GL=egl .venv/bin/python scripts/profile_step.py                  # shipped RDL, Test
     MUJOCO_GL=egl .venv/bin/python scripts/profile_step.py --model expert --steps 900
 
-Run it on a quiet machine: every figure is wall-clock milliseconds per control step (the mean
-over the steps after the first 50). The rest is what the rollout does around these calls.
+Run it on a quiet machine: every figure is wall-clock milliseconds per control step, the mean
+over one drive of --steps from start pose 0 (its reset included) after a 50-step drive that
+warms up the renderer and the network. The rest is what the rollout does around these calls.
 """
 
 from __future__ import annotations
