@@ -37,9 +37,24 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path: Path) -> No
     assert doc["paper"]["rdl"] == {"falling": 1.6, "too_near_wall": 10.6}
     assert doc["data"]["demo_frames"] == 480 and doc["data"]["random_frames"] == 160
     assert doc["claim"]["holds"] in (True, False) and len(doc["claim"]["checks"]) == 4
+    # The shared autoencoder: one of two seeds, chosen by its RDL models on the Train world;
+    # those models are Table I's RDL, and SDL and the RDL models share it.
+    choice = doc["autoencoder_choice"]
+    assert [c["seed"] for c in choice["candidates"]] == [0, 1]
+    best = min(choice["candidates"], key=lambda c: (c["val_score"], c["seed"]))
+    assert choice["chosen"] == best["autoencoder_id"]
+    by_kind = {
+        k: {m["autoencoder_id"] for m in doc["models"] if m["controller"] == k}
+        for k in ("sdl", "rdl")
+    }
+    assert by_kind == {"sdl": {choice["chosen"]}, "rdl": {choice["chosen"]}}
+    rdl_models = [m["model_id"] for m in doc["models"] if m["controller"] == "rdl"]
+    assert rdl_models == best["models"]
+    assert all(len(c["val_scores"]) == 2 for c in choice["candidates"])
 
     report = (out / "REPORT.md").read_text()
     assert "## Table I: ours beside the paper's" in report
+    assert "The autoencoder was chosen among 2 seeds" in report
     assert "| Falling and losing balance (events) |" in report and "| 13 |" in report
     assert "![rdl](figures/rdl.png)" in report and "## Environment" in report
     assert "MLP (no memory)" in report and "![mlp](figures/mlp.png)" in report

@@ -22,6 +22,7 @@ from rdlnav.evaluation.table import PAPER, RIVALS, check_claim, label, markdown_
 from rdlnav.evaluation.targets import dagger_targets, targets_section
 from rdlnav.evaluation.worlds import split_by_world, tables_by_world
 from rdlnav.evaluation.worlds_report import dagger_section, worlds_section
+from rdlnav.learning.dagger import OUT_OF_BAND_WEIGHT
 from rdlnav.learning.kinds import METHOD, PAPER_KINDS
 from rdlnav.world.spec import WorldSpec
 
@@ -226,6 +227,9 @@ def _data(doc: Mapping[str, Any]) -> list[str]:
         f"noise steers) and {d['random_frames']} random-drive frames for the autoencoder.",
         f"- Seeds {', '.join(map(str, cfg['seeds']))}; epochs "
         f"{cfg['epochs'] or 'the defaults'}; one autoencoder shared by SDL and RDL (frozen).",
+    ]
+    lines += _autoencoder_choice(doc.get("autoencoder_choice"))
+    lines += [
         "",
         "## Stages",
         "",
@@ -236,6 +240,40 @@ def _data(doc: Mapping[str, Any]) -> list[str]:
     lines += ["", "## Environment", ""]
     lines += [f"- {k}: {v}" for k, v in doc["environment"].items()]
     lines += ["", "Rerun: `rdlnav reproduce --out DIR` (`--quick` for the small CI version).", ""]
+    return lines
+
+
+def _autoencoder_choice(choice: Mapping[str, Any] | None) -> list[str]:
+    """How the shared autoencoder was chosen: each seed's models on the Train world."""
+    if not choice or len(choice["candidates"]) < 2:
+        return []
+    kind = label(choice["controller"])
+    starts = ", ".join(map(str, choice["val_starts"]))
+    c0 = choice["candidates"][0]
+    lines = [
+        f"- The autoencoder was chosen among {len(choice['candidates'])} seeds: on each, "
+        f"{kind} was trained with every seed, and each of those {len(c0['models'])} models "
+        f"drove the Train world from start pose {starts} for {choice['val_steps']} steps; the "
+        "autoencoder whose models scored best (falls + lost + "
+        f"{OUT_OF_BAND_WEIGHT:g} x the share of steps out of the wall band, averaged) was "
+        "kept, with its models as the method's. The Test world played no part.",
+        "",
+        "| autoencoder seed | reconstruction error (held-out tenth) | falls | too near | "
+        "too far | lost | score | |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in choice["candidates"]:
+        kept = "kept" if c["autoencoder_id"] == choice["chosen"] else ""
+        lines.append(
+            f"| {c['seed']} | {c['metrics']['val_reconstruction_mse']:.3f} | {c['falling']} | "
+            f"{c['too_near_wall']} | {c['too_far_wall']} | {c['lost_trajectory']} | "
+            f"{c['val_score']:.2f} | {kept} |"
+        )
+    lines.append("")
+    lines.append(
+        "Falls and the other counts are totals over the autoencoder's models; the score is "
+        "their mean."
+    )
     return lines
 
 

@@ -4,7 +4,9 @@ Stages, each timed:
 1. data: noisy-expert demonstrations on the Train world (the stand-in for the paper's joystick
    driver; labels are the expert's intention, the noise steers, see `rdlnav collect --label`)
    plus random-drive frames, which only the autoencoder sees;
-2. train: one autoencoder, then every controller kind with every seed;
+2. train: an autoencoder per seed, the method (RDL) with every seed on each, and the one
+   autoencoder kept whose RDL models validate best on the Train world
+   (evaluation/autoencoder_choice.py); then every other controller kind with every seed;
 3. eval: each seed's model drives from `starts_per_seed` start poses of the Test world (seed
    k from poses k, k + n, ... for n seeds), so no two seeds share a pose; the expert drives
    the same poses as a reference;
@@ -33,6 +35,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from rdlnav.evaluation.autoencoder_choice import choose_autoencoder
 from rdlnav.evaluation.dagger_stage import (
     CHOSEN,
     DaggerPlan,
@@ -52,7 +55,7 @@ from rdlnav.evaluation.stages import collect, train_all
 from rdlnav.evaluation.stats import summarize
 from rdlnav.evaluation.table import EXPERT, label
 from rdlnav.evaluation.targets import dagger_targets
-from rdlnav.learning.kinds import ABLATIONS, END_TO_END, METHOD, PAPER_KINDS
+from rdlnav.learning.kinds import ABLATIONS, END_TO_END, KINDS, METHOD, PAPER_KINDS
 from rdlnav.world.spec import WorldSpec
 
 __all__ = ["FULL", "QUICK", "ReproduceCfg", "reproduce"]
@@ -77,6 +80,11 @@ class ReproduceCfg:
     expert_reference: bool = True
     epochs: int | None = None  # None: each controller's own default (nets.py)
     autoencoder_epochs: int | None = None
+    # One autoencoder per seed; the one whose METHOD models (every seed) validate best on the
+    # Train world is kept (evaluation/autoencoder_choice.py). One seed: no choice, no drives.
+    autoencoder_seeds: tuple[int, ...] = (0, 1, 2, 3)
+    autoencoder_val_starts: tuple[int, ...] = (1,)
+    autoencoder_val_steps: int = 1100  # a lap of the Train world, as a DAgger round's check
     workers: int | None = None  # None: one per core
     # Beyond the paper: DAgger loops from these kinds' models; () skips the stage.
     dagger_controllers: tuple[str, ...] = (METHOD, END_TO_END)
@@ -103,6 +111,8 @@ QUICK = ReproduceCfg(
     starts_per_seed=1,
     epochs=15,
     autoencoder_epochs=10,
+    autoencoder_seeds=(0, 1),
+    autoencoder_val_steps=150,
     dagger_controllers=(METHOD,),
     dagger_rounds=1,
     dagger_frames_per_round=120,
@@ -142,7 +152,7 @@ def reproduce(
     with _timed(timings, "data"):
         data = _collect(cfg, db, worlds_dir, log)
     with _timed(timings, "train"):
-        models = _train(cfg, db, models_dir, log)
+        models, choice = _train(cfg, db, models_dir, worlds_dir, log)
     with _timed(timings, "eval"):
         by_controller = _evaluate(cfg, models, test_path, test_spec.name, tell)
     beyond: dict[str, Any] = {}
@@ -168,6 +178,8 @@ def reproduce(
         timings=timings,
         group=group,
     )
+    if choice:
+        doc["autoencoder_choice"] = choice
     doc |= beyond
     doc["dagger_targets"] = dagger_targets(doc)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
@@ -210,18 +222,42 @@ def _collect(cfg: ReproduceCfg, db: Path, worlds_dir: Path, log: Log) -> dict[st
     )
 
 
-def _train(cfg: ReproduceCfg, db: Path, models_dir: Path, log: Log) -> list[dict[str, Any]]:
+def _train(
+    cfg: ReproduceCfg, db: Path, models_dir: Path, worlds_dir: Path, log: Log
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Every controller with every seed, sharing the autoencoder chosen on the Train world
+    when any kind uses one; the models, and the choice's record ({} when none was made)."""
+    from rdlnav.world import resolve_world_path
+
     log(f"train: {len(cfg.controllers)} controllers x {len(cfg.seeds)} seeds")
-    return train_all(
+    common = {"db": db, "models_dir": models_dir, "epochs": cfg.epochs, "workers": cfg.workers}
+    if not any(KINDS[c].uses_encoder for c in cfg.controllers):
+        return train_all(cfg.controllers, cfg.seeds, **common, autoencoder_epochs=None, log=log), {}
+    choice = choose_autoencoder(
+        cfg.autoencoder_seeds,
+        controller=METHOD,
+        controller_seeds=cfg.seeds,
+        train_world=resolve_world_path(cfg.train_world, worlds_dir).resolve(),
+        val_starts=cfg.autoencoder_val_starts,
+        val_steps=cfg.autoencoder_val_steps,
+        autoencoder_epochs=cfg.autoencoder_epochs,
+        log=log,
+        **common,
+    )
+    kept = choice.models if METHOD in cfg.controllers else []
+    models = train_all(
         cfg.controllers,
         cfg.seeds,
-        db=db,
-        models_dir=models_dir,
-        epochs=cfg.epochs,
+        **common,
         autoencoder_epochs=cfg.autoencoder_epochs,
-        workers=cfg.workers,
         log=log,
+        autoencoder_id=choice.autoencoder_id,
+        trained=kept,
     )
+    record = choice.as_dict(
+        controller=METHOD, starts=cfg.autoencoder_val_starts, steps=cfg.autoencoder_val_steps
+    )
+    return models, record
 
 
 def _specs(

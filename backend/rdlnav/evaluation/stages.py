@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from rdlnav.learning import TrainCfg
     from rdlnav.world import BuiltWorld
 
-__all__ = ["collect", "train_all"]
+__all__ = ["collect", "train_all", "train_jobs"]
 
 Log = Callable[[str], None]
 _RANDOM_SEEDS = 1000  # the random drives' seeds start here, clear of the expert's
@@ -115,6 +115,37 @@ def _train_one(cfg: TrainCfg, db: str, models_dir: str) -> dict[str, Any]:
     }
 
 
+def _cfgs(
+    params: Sequence[dict[str, Any]], epochs: int | None, autoencoder_epochs: int | None
+) -> list[TrainCfg]:
+    """The reproduction's training runs: each of `params` (controller, seed and perhaps
+    autoencoder_id) on the demonstrations, continuous outputs."""
+    from rdlnav.learning import TrainCfg
+
+    base = {
+        "episodes": "tag=demo",
+        "autoencoder_episodes": None,  # demonstrations and random drives
+        "output_mode": "continuous",
+        "epochs": epochs,
+        "autoencoder_epochs": autoencoder_epochs,
+    }
+    return [TrainCfg.from_params(base | p) for p in params]
+
+
+def train_jobs(
+    params: Sequence[dict[str, Any]],
+    *,
+    db: Path,
+    models_dir: Path,
+    epochs: int | None,
+    workers: int | None,
+    log: Log | None = None,
+) -> list[dict[str, Any]]:
+    """Train each of `params` (each names its autoencoder, or is a kind without one) on the
+    demonstrations, `workers` at a time; results in order."""
+    return _train_rest(_cfgs(params, epochs, None), workers, db, models_dir, log)
+
+
 def train_all(
     controllers: Sequence[str],
     seeds: Sequence[int],
@@ -125,49 +156,49 @@ def train_all(
     autoencoder_epochs: int | None,
     workers: int | None,
     log: Log,
+    autoencoder_id: str | None = None,
+    trained: Sequence[dict[str, Any]] = (),
 ) -> list[dict[str, Any]]:
-    """Every controller kind with every seed on the demonstrations, sharing one autoencoder
-    (trained on every episode); sorted by kind, then seed."""
-    from rdlnav.learning import TrainCfg
-
-    base = {
-        "episodes": "tag=demo",
-        "autoencoder_episodes": None,  # demonstrations and random drives
-        "output_mode": "continuous",
-        "epochs": epochs,
-        "autoencoder_epochs": autoencoder_epochs,
-    }
-    jobs = [
-        TrainCfg.from_params(base | {"controller": c, "seed": s})
+    """Every controller kind with every seed on the demonstrations, sharing one autoencoder:
+    `autoencoder_id`, or else one trained now on every episode. Models in `trained` (by kind
+    and seed) are not trained again; sorted by kind, then seed."""
+    done = {(m["controller"], m["seed"]) for m in trained}
+    params = [
+        {"controller": c, "seed": s}
+        | ({"autoencoder_id": autoencoder_id} if autoencoder_id else {})
         for c in controllers
         for s in seeds
+        if (c, s) not in done
     ]
-    # The first job that needs the autoencoder trains it; every other one reuses it (frozen).
+    jobs = _cfgs(params, epochs, autoencoder_epochs)
+    out: list[dict[str, Any]] = list(trained)
+    # Without an autoencoder named, the first job that needs one trains it; every other one
+    # reuses it (frozen).
     first = next((j for j in jobs if KINDS[j.controller].uses_encoder), None)
-    out: list[dict[str, Any]] = []
-    if first is not None:
+    if first is not None and autoencoder_id is None:
         jobs.remove(first)
         out.append(_train_one(first, str(db), str(models_dir)))
         log(f"trained {first.controller} seed {first.seed} and the autoencoder")
-        jobs = [replace(j, autoencoder_id=out[0]["autoencoder_id"]) for j in jobs]
+        jobs = [replace(j, autoencoder_id=out[-1]["autoencoder_id"]) for j in jobs]
     out += _train_rest(jobs, workers, db, models_dir, log)
     return sorted(out, key=lambda r: (list(controllers).index(r["controller"]), r["seed"]))
 
 
 def _train_rest(
-    jobs: list[TrainCfg], workers: int | None, db: Path, models_dir: Path, log: Log
+    jobs: list[TrainCfg], workers: int | None, db: Path, models_dir: Path, log: Log | None
 ) -> list[dict[str, Any]]:
     """Train each job, `workers` at a time in spawned processes; results in job order."""
     out = []
+    say = log or (lambda _m: None)
     workers = workers or default_workers(len(jobs))
-    if workers <= 1:
+    if workers <= 1 or len(jobs) <= 1:
         for j in jobs:
             out.append(_train_one(j, str(db), str(models_dir)))
-            log(f"trained {j.controller} seed {j.seed}")
+            say(f"trained {j.controller} seed {j.seed}")
         return out
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
         for j, fut in zip(jobs, futures, strict=True):
             out.append(fut.result())
-            log(f"trained {j.controller} seed {j.seed}")
+            say(f"trained {j.controller} seed {j.seed}")
     return out
