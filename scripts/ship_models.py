@@ -42,6 +42,21 @@ def _choose(doc: dict[str, Any], kind: str) -> dict[str, Any]:
     return min(models, key=lambda m: (m["metrics"]["val_mse"], m["seed"]))
 
 
+def _autoencoder_line(doc: dict[str, Any], kind: str) -> list[str]:
+    """How the kind's frozen autoencoder was chosen, where the reproduction chose one."""
+    choice = doc.get("autoencoder_choice")
+    if not KINDS[kind].uses_encoder or not choice or len(choice["candidates"]) < 2:
+        return []
+    kept = next(c for c in choice["candidates"] if c["autoencoder_id"] == choice["chosen"])
+    seeds = ", ".join(str(c["seed"]) for c in choice["candidates"])
+    return [
+        f"- Autoencoder (frozen): seed {kept['seed']} of the seeds {seeds}, the one whose "
+        f"{len(kept['models'])} {KINDS[choice['controller']].label} models drove the Train "
+        f"world best ({choice['val_steps']} steps from start pose "
+        f"{', '.join(map(str, choice['val_starts']))}; the Test world played no part)."
+    ]
+
+
 def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
     kind, seed = chosen["controller"], chosen["seed"]
     runs = doc["controllers"][kind]["runs"]
@@ -63,6 +78,7 @@ def _card(doc: dict[str, Any], chosen: dict[str, Any]) -> str:
         f"- Training: {m['train_frames']} frames in {m['train_episodes']} episodes; validation "
         f"{m['val_frames']} frames in {m['val_episodes']} episodes: MSE {m['val_mse']:.1f} deg^2, "
         f"command accuracy {100 * m['val_command_accuracy']:.0f}%.",
+        *_autoencoder_line(doc, kind),
         f"- Test world, one run of {run['steps']} control steps from start {run['start']}:",
         "",
         "| failure | this model | all 5 seeds (mean ± std) |",
@@ -112,6 +128,7 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
         "steps outside the wall band). Shipped by `scripts/ship_models.py`: of the 5 seeds' "
         "loops, the one whose model validated best by the same score (never chosen by Test "
         "numbers).",
+        *(["", *_autoencoder_line(doc, METHOD)] if _autoencoder_line(doc, METHOD) else []),
         "",
         "| round | frames added | takeover share | Train-world validation: falls, too far |",
         "|---|---|---|---|",

@@ -70,12 +70,12 @@ def test_the_report_gives_table_one_on_the_test_world_and_every_world_pooled() -
     assert "## Per world" in report and "## Per world" not in one
     # The other world adds one fall to every run: +1 there, +0.5 pooled, spread unchanged.
     assert (
-        "| Basic SDL | 16.1 ± 1.1 [15.2, 16.9] | 17.1 ± 1.1 [16.2, 17.9] "
-        "| 16.6 ± 1.1 [15.7, 17.4] |"
+        "| Basic SDL | 7.5 ± 1.0 [6.6, 8.2] | 8.5 ± 1.0 [7.6, 9.2] "
+        "| 8.0 ± 1.0 [7.1, 8.7] |"
     ) in report
     assert "| falls (events per run) |" not in report
     assert "| Falling and losing balance (events per run) | test (Test) | other |" in report
-    assert "| RDL falls less than Basic SDL beyond the spread | yes (p = 0.016) |" in report
+    assert "| RDL falls less than Basic SDL beyond the spread | NO (p = 0.214) |" in report
     assert "| controller | world | run |" in report and "| Basic SDL | other | 0 |" in report
 
 
@@ -95,8 +95,8 @@ def test_the_report_renders_dagger_rounds_when_the_results_have_them() -> None:
     assert "## Beyond the paper: DAgger" in report
     head = "| round | frames added | takeover share | Train validation: falls / too far"
     assert head + " | test: falling and " in report
-    assert "| RDL | 0 | 0 | 25% | – | 11.2 ± 3.2 [8.7, 13.7] | 0.4 ± 0.9 [0.0, 1.2] | – |" in report
-    assert "| RDL | 1 | 470 | 10% | 1.5 / 36 | 0.0 ± 0.0 [0.0, 0.0] | 0.4 ± 0.9" in report
+    assert "| RDL | 0 | 0 | 25% | – | 6.3 ± 1.5 [5.1, 7.5] | 1.1 ± 2.5 [0.0, 3.3] | – |" in report
+    assert "| RDL | 1 | 470 | 10% | 1.5 / 36 | 0.0 ± 0.0 [0.0, 0.0] | 1.1 ± 2.5" in report
     assert "| RDL | best on validation (1, 1) | 470 | – | – | 0.0 ± 0.0" in report
     assert "DAgger" not in render_report(COMMITTED, TEST_SPEC)
 
