@@ -26,6 +26,7 @@ from rdlnav.evaluation.run import RunSpec
 from rdlnav.evaluation.stages import train_jobs
 from rdlnav.learning.dagger import val_score
 from rdlnav.learning.dagger_drive import VAL_KEYS
+from rdlnav.learning.kinds import METHOD
 
 __all__ = ["AutoencoderChoice", "choose_autoencoder", "train_autoencoders"]
 
@@ -67,7 +68,9 @@ def _train_autoencoder(
     from rdlnav.learning.inputs import N_GRID
 
     torch.set_num_threads(1)
-    cfg = TrainCfg.from_params({"controller": "rdl", "autoencoder_epochs": epochs, "seed": seed})
+    # The autoencoder's recipe as any training run of the method would take it.
+    params = {"controller": METHOD, "autoencoder_epochs": epochs, "seed": seed}
+    cfg = TrainCfg.from_params(params)
     selector = parse_selector(episodes)
     engine = make_engine(db)
     grids = np.concatenate([e.features[:, :N_GRID] for e in load_episodes(engine, selector)])
