@@ -136,7 +136,7 @@ def _dagger_card(doc: dict[str, Any], loop: dict[str, Any]) -> str:
     for r in loop["rounds"]:
         share = "–" if r["takeover_share"] is None else f"{100 * r['takeover_share']:.0f}%"
         v = r["val"]
-        val = f"{v['falling']} falls, {v['too_far_wall']} steps"
+        val = f"{v['falling']} fall{'s' * (v['falling'] != 1)}, {v['too_far_wall']} steps"
         lines.append(f"| {r['round']} | {r['frames_added']} | {share} | {val} |")
     lines += [
         "",
