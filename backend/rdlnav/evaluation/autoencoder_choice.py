@@ -15,20 +15,17 @@ the method's models of Table I.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from rdlnav.evaluation.executors import default_workers, run_many
+from rdlnav.evaluation.executors import run_many
 from rdlnav.evaluation.run import RunSpec
-from rdlnav.evaluation.stages import train_jobs
+from rdlnav.evaluation.stages import train_autoencoders, train_jobs
 from rdlnav.learning.dagger import val_score
 from rdlnav.learning.dagger_drive import VAL_KEYS
-from rdlnav.learning.kinds import METHOD
 
-__all__ = ["AutoencoderChoice", "choose_autoencoder", "train_autoencoders"]
+__all__ = ["AutoencoderChoice", "choose_autoencoder"]
 
 Log = Callable[[str], None]
 
@@ -51,56 +48,6 @@ class AutoencoderChoice:
             "chosen": self.autoencoder_id,
             "candidates": self.candidates,
         }
-
-
-def _train_autoencoder(
-    seed: int, epochs: int | None, db: str, models_dir: str, episodes: str | None
-) -> dict[str, Any]:
-    """One autoencoder of seed `seed` on the depth grids of `episodes` (None: every episode),
-    in a worker process with one torch thread."""
-    import numpy as np
-    import torch
-
-    from rdlnav.data import make_engine
-    from rdlnav.learning import TrainCfg
-    from rdlnav.learning.autoencoder_training import train_autoencoder
-    from rdlnav.learning.dataset import load_episodes, parse_selector
-    from rdlnav.learning.inputs import N_GRID
-
-    torch.set_num_threads(1)
-    # The autoencoder's recipe as any training run of the method would take it.
-    params = {"controller": METHOD, "autoencoder_epochs": epochs, "seed": seed}
-    cfg = TrainCfg.from_params(params)
-    selector = parse_selector(episodes)
-    engine = make_engine(db)
-    grids = np.concatenate([e.features[:, :N_GRID] for e in load_episodes(engine, selector)])
-    engine.dispose()
-    rec = train_autoencoder(
-        grids,
-        cfg.autoencoder,
-        seed=seed,
-        models_dir=Path(models_dir),
-        dataset={"episodes": selector.as_text(), "frames": len(grids)},
-    )
-    return {"seed": seed, "autoencoder_id": rec.id, "metrics": rec.metrics}
-
-
-def train_autoencoders(
-    seeds: Sequence[int],
-    *,
-    db: Path,
-    models_dir: Path,
-    epochs: int | None,
-    workers: int | None,
-    episodes: str | None = None,
-) -> list[dict[str, Any]]:
-    """One autoencoder per seed, `workers` at a time; each one's seed, id and metrics."""
-    args = [(s, epochs, str(db), str(models_dir), episodes) for s in seeds]
-    workers = workers or default_workers(len(args))
-    if workers <= 1 or len(args) <= 1:
-        return [_train_autoencoder(*a) for a in args]
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        return list(pool.map(_train_autoencoder, *zip(*args, strict=True)))
 
 
 def choose_autoencoder(

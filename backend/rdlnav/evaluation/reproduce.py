@@ -231,8 +231,9 @@ def _train(
 
     log(f"train: {len(cfg.controllers)} controllers x {len(cfg.seeds)} seeds")
     common = {"db": db, "models_dir": models_dir, "epochs": cfg.epochs, "workers": cfg.workers}
+    common |= {"autoencoder_epochs": cfg.autoencoder_epochs, "log": log}
     if not any(KINDS[c].uses_encoder for c in cfg.controllers):
-        return train_all(cfg.controllers, cfg.seeds, **common, autoencoder_epochs=None, log=log), {}
+        return train_all(cfg.controllers, cfg.seeds, **common), {}
     choice = choose_autoencoder(
         cfg.autoencoder_seeds,
         controller=METHOD,
@@ -240,8 +241,6 @@ def _train(
         train_world=resolve_world_path(cfg.train_world, worlds_dir).resolve(),
         val_starts=cfg.autoencoder_val_starts,
         val_steps=cfg.autoencoder_val_steps,
-        autoencoder_epochs=cfg.autoencoder_epochs,
-        log=log,
         **common,
     )
     kept = choice.models if METHOD in cfg.controllers else []
@@ -249,8 +248,6 @@ def _train(
         cfg.controllers,
         cfg.seeds,
         **common,
-        autoencoder_epochs=cfg.autoencoder_epochs,
-        log=log,
         autoencoder_id=choice.autoencoder_id,
         trained=kept,
     )

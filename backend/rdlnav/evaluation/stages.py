@@ -12,14 +12,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rdlnav.evaluation.executors import default_workers
-from rdlnav.learning.kinds import KINDS
+from rdlnav.learning.kinds import KINDS, METHOD
 
 if TYPE_CHECKING:
     from rdlnav.data import Recorder
     from rdlnav.learning import TrainCfg
     from rdlnav.world import BuiltWorld
 
-__all__ = ["collect", "train_all", "train_jobs"]
+__all__ = ["collect", "train_all", "train_autoencoders", "train_jobs"]
 
 Log = Callable[[str], None]
 _RANDOM_SEEDS = 1000  # the random drives' seeds start here, clear of the expert's
@@ -115,6 +115,21 @@ def _train_one(cfg: TrainCfg, db: str, models_dir: str) -> dict[str, Any]:
     }
 
 
+def _train_autoencoder(cfg: TrainCfg, db: str, models_dir: str) -> dict[str, Any]:
+    """A new autoencoder of the run's recipe and seed, in a worker process (one torch
+    thread); its seed, id and metrics."""
+    import torch
+
+    from rdlnav.data import make_engine
+    from rdlnav.learning.autoencoder_training import fit_autoencoder
+
+    torch.set_num_threads(1)
+    engine = make_engine(db)
+    rec = fit_autoencoder(cfg, engine=engine, models_dir=Path(models_dir))
+    engine.dispose()
+    return {"seed": cfg.seed, "autoencoder_id": rec.id, "metrics": rec.metrics}
+
+
 def _cfgs(
     params: Sequence[dict[str, Any]], epochs: int | None, autoencoder_epochs: int | None
 ) -> list[TrainCfg]:
@@ -144,6 +159,20 @@ def train_jobs(
     """Train each of `params` (each names its autoencoder, or is a kind without one) on the
     demonstrations, `workers` at a time; results in order."""
     return _train_rest(_cfgs(params, epochs, None), workers, db, models_dir, log)
+
+
+def train_autoencoders(
+    seeds: Sequence[int],
+    *,
+    db: Path,
+    models_dir: Path,
+    epochs: int | None,
+    workers: int | None,
+) -> list[dict[str, Any]]:
+    """One autoencoder per seed, each as the reproduction's first run of the method would
+    train it (every episode's grids), `workers` at a time; each one's seed, id and metrics."""
+    cfgs = _cfgs([{"controller": METHOD, "seed": s} for s in seeds], None, epochs)
+    return _in_processes(_train_autoencoder, cfgs, workers, db, models_dir, lambda _c: None)
 
 
 def train_all(
@@ -188,17 +217,37 @@ def _train_rest(
     jobs: list[TrainCfg], workers: int | None, db: Path, models_dir: Path, log: Log | None
 ) -> list[dict[str, Any]]:
     """Train each job, `workers` at a time in spawned processes; results in job order."""
-    out = []
     say = log or (lambda _m: None)
-    workers = workers or default_workers(len(jobs))
-    if workers <= 1 or len(jobs) <= 1:
-        for j in jobs:
-            out.append(_train_one(j, str(db), str(models_dir)))
-            say(f"trained {j.controller} seed {j.seed}")
+    return _in_processes(
+        _train_one,
+        jobs,
+        workers,
+        db,
+        models_dir,
+        lambda j: say(f"trained {j.controller} seed {j.seed}"),
+    )
+
+
+def _in_processes(
+    fn: Callable[[TrainCfg, str, str], dict[str, Any]],
+    cfgs: list[TrainCfg],
+    workers: int | None,
+    db: Path,
+    models_dir: Path,
+    done: Callable[[TrainCfg], None],
+) -> list[dict[str, Any]]:
+    """`fn(cfg, db, models_dir)` for each cfg, `workers` at a time in spawned processes (in
+    this one with one worker or one cfg); results in order, `done(cfg)` after each."""
+    out = []
+    workers = workers or default_workers(len(cfgs))
+    if workers <= 1 or len(cfgs) <= 1:
+        for c in cfgs:
+            out.append(fn(c, str(db), str(models_dir)))
+            done(c)
         return out
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(_train_one, j, str(db), str(models_dir)) for j in jobs]
-        for j, fut in zip(jobs, futures, strict=True):
+        futures = [pool.submit(fn, c, str(db), str(models_dir)) for c in cfgs]
+        for c, fut in zip(cfgs, futures, strict=True):
             out.append(fut.result())
-            say(f"trained {j.controller} seed {j.seed}")
+            done(c)
     return out

@@ -24,7 +24,7 @@ from rdlnav.learning.registry import (
     save_model,
 )
 
-__all__ = ["autoencoder_for", "train_autoencoder"]
+__all__ = ["autoencoder_for", "fit_autoencoder", "train_autoencoder"]
 
 
 def train_autoencoder(
@@ -138,6 +138,21 @@ def autoencoder_for(
     if ae is not None:
         progress({"phase": "autoencoder", "log": f"reusing autoencoder {ae.id}"})
         return ae
+    return fit_autoencoder(
+        cfg, engine=engine, models_dir=models_dir, progress=progress, should_stop=should_stop
+    )
+
+
+def fit_autoencoder(
+    cfg: TrainCfg,
+    *,
+    engine: Engine,
+    models_dir: Path,
+    progress: Progress = quiet,
+    should_stop: StopCheck = never,
+) -> ModelRecord:
+    """A new autoencoder of the run's recipe and seed on its `autoencoder_episodes`' depth
+    grids, registered."""
     selector = parse_selector(cfg.autoencoder_episodes)
     grids = np.concatenate([e.features[:, :N_GRID] for e in load_episodes(engine, selector)])
     log = f"training the autoencoder on {len(grids)} depth grids"
