@@ -12,6 +12,8 @@ COPY pyproject.toml README.md ./
 COPY backend ./backend
 COPY frontend ./frontend
 COPY worlds ./worlds
+# The shipped reproduction, which the evaluation page shows as its reference.
+COPY docs/reproduction ./docs/reproduction
 # The CPU build of torch: a plain `pip install torch` pulls a multi-GB CUDA build.
 RUN pip install --no-cache-dir torch==2.13.0 --extra-index-url https://download.pytorch.org/whl/cpu \
  && pip install --no-cache-dir -e '.[scale]'

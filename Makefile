@@ -41,11 +41,11 @@ run: $(STAMP)
 	$(BIN)/rdlnav serve --host 127.0.0.1 --port 8000
 
 test: $(STAMP)
-	$(BIN)/ruff check backend tests
+	$(BIN)/ruff check backend tests scripts
 	MUJOCO_GL=egl $(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
 lint: $(STAMP)
-	$(BIN)/ruff check backend tests
+	$(BIN)/ruff check backend tests scripts
 
 bench: $(STAMP)
 	$(BIN)/rdlnav bench

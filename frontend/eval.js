@@ -6,6 +6,9 @@ import { active, jobPanel } from "/static/lib/jobs.js";
 import { mountNav } from "/static/lib/nav.js";
 
 let paperKinds = new Set();  // Table I columns that have the paper's numbers beside them
+// The full reproduction that ships with rdlnav (GET /api/evaluations/reference), null where the
+// server has none. Table I shows it, labelled, until this install has evaluated the world.
+let reference = null;
 
 const pm = (m, s) => `${m.toFixed(1)} ± ${s.toFixed(1)}`;
 /** A Table I cell: mean ± std over seeds, and its 95% bootstrap interval where it has one. */
@@ -24,8 +27,11 @@ const panel = jobPanel({
   cells: (j) => [j.id, j.params.model, jobWorlds(j), j.status, `${Math.round(100 * j.progress)}%`, j.metrics?.mean ? `falls ${j.metrics.mean.failures.falling.toFixed(1)} events/run` : (j.error || "")],
   onEnd: (job) => {
     panel.load();
-    // Table I shows the job's first world, by the name its runs carry (gen-101 for gen:101).
-    if (job.status === "succeeded") { $("table-world").value = job.result.world.split("+")[0]; loadTable(); }
+    // Table I shows the job's first world, by the name its runs carry (gen-101 for gen:101),
+    // from this install's evaluations.
+    if (job.status === "succeeded") {
+      $("table-world").value = job.result.world.split("+")[0]; $("table-source").value = ""; loadTable();
+    }
   },
 });
 
@@ -137,21 +143,83 @@ function renderBoard(rows) {
   }
 }
 
-async function loadTable() {
-  const world = $("table-world").value, group = $("table-source").value;
+/** The source menu's entry for the shipped reproduction. */
+function referenceOption() {
+  const o = option("", "the reproduction shipped with rdlnav (reference)");
+  o.dataset.reference = "1";
+  return o;
+}
+
+const showingReference = () => $("table-source").selectedOptions[0]?.dataset.reference === "1";
+
+/** Table I, its figures and the leaderboard of the chosen world. With `auto`, Table I shows
+ * the shipped reference where this install has not evaluated the world (a fresh install). */
+async function loadTable(auto = false) {
+  const world = $("table-world").value, src = $("table-source");
+  const wantReference = showingReference(), group = wantReference ? "" : src.value;
   const q = new URLSearchParams({ world }); if (group) q.set("group", group);
   try {
     const data = await getJSON(`/api/evaluations/table?${q}`);
-    const src = $("table-source"), keep = src.value;
+    const offered = reference !== null && reference.world === world;
     src.length = 1;
+    if (offered) src.appendChild(referenceOption());
     for (const g of data.groups) src.appendChild(option(g, `group ${g}`));
-    src.value = data.groups.includes(keep) ? keep : "";
-    renderTable(data); renderBoard(data.leaderboard);
+    const ownNone = !data.table.columns.length && !group;
+    const useReference = offered && (wantReference || (auto && ownNone));
+    if (useReference) src.selectedIndex = 1;
+    else src.value = data.groups.includes(group) ? group : "";
+    if (useReference) renderReference(reference); else renderTable(data);
+    showReference(useReference);
+    renderBoard(data.leaderboard);
   } catch (err) { say(err.message); }
 }
 
+/** The shipped reproduction in Table I's place, with its DAgger rounds below. */
+function renderReference(ref) {
+  renderTable({ table: ref.table, claim: ref.claim, figures: ref.figures, per_world: {}, world: ref.world });
+  const day = new Date(ref.created_at).toLocaleDateString("en-GB", { day: "numeric", month: "long", year: "numeric" });
+  $("reference-note").textContent = `Reference, not this machine's numbers: the full rdlnav reproduce that ships with rdlnav (docs/reproduction), run on ${day} on ${ref.machine} in ${ref.minutes} minutes. Evaluate a model here, or run rdlnav reproduce, to see your own.`;
+  renderBeyond(ref.beyond, ref.targets);
+}
+
+function showReference(shown) {
+  $("reference-note").hidden = !shown;
+  $("beyond-card").hidden = !shown || !reference?.beyond.rows.length;
+}
+
+/** The DAgger rounds of the reference: frames added, the paper's counters on the Test world
+ * and on the generated worlds pooled; then the targets of RDL after DAgger. */
+function renderBeyond(beyond, targets) {
+  const table = $("beyond"), worlds = beyond.worlds;
+  table.innerHTML = "";
+  const head = el("tr");
+  for (const text of ["controller", "round", "frames added"]) head.appendChild(el("th", text));
+  for (const w of worlds) {
+    head.appendChild(el("th", `${w}: falls (events)`));
+    head.appendChild(el("th", `${w}: too near (steps)`));
+  }
+  const thead = el("thead"); thead.appendChild(head); table.appendChild(thead);
+  const body = el("tbody");
+  for (const r of beyond.rows) {
+    const cells = [r.label, r.round, r.frames_added == null ? "–" : r.frames_added.toFixed(0)];
+    for (const w of worlds) for (const key of PAPER_ROWS) cells.push(r.worlds[w] ? pmci(r.worlds[w][key]) : "–");
+    body.appendChild(row(cells));
+  }
+  table.appendChild(body);
+  $("targets").innerHTML = "";
+  if (!targets) return;
+  $("targets").appendChild(el("li", `${targets.label} after DAgger, its targets: ${targets.holds ? "all hold" : "not all hold"}.`));
+  for (const c of targets.checks) $("targets").appendChild(el("li", `${c.holds ? "✔" : "✘"} ${c.check}: ${c.detail}`, c.holds ? "ok" : "bad"));
+}
+
+/** The shipped reproduction, or null where the server shows none or cannot read it. */
+async function fetchReference() {
+  try { return await getJSON("/api/evaluations/reference"); } catch (err) { say(`reference reproduction: ${err.message}`); return null; }
+}
+
 async function init() {
-  const [models, worlds, state, kinds] = await Promise.all([getJSON("/api/models"), getJSON("/api/worlds/choices"), getJSON("/api/state"), getJSON("/api/kinds")]);
+  const [models, worlds, state, kinds, ref] = await Promise.all([getJSON("/api/models"), getJSON("/api/worlds/choices"), getJSON("/api/state"), getJSON("/api/kinds"), fetchReference()]);
+  reference = ref;
   paperKinds = new Set(kinds.filter((k) => k.paper).map((k) => k.kind));
   if (state.world && !worlds.some((w) => w.world === state.world)) {
     worlds.unshift({ name: state.world, world: state.world, generated: false });  // the served world
@@ -167,7 +235,7 @@ async function init() {
   const want = new URLSearchParams(location.search).get("model");
   if (want) $("model").value = want;
   if (first) $("table-world").value = worlds.find((w) => w.name === first).world;
-  loadTable();
+  loadTable(true);
   const running = (await panel.load()).find(active);
   if (running) panel.follow(running.id);
 }
@@ -207,8 +275,8 @@ $("eval-form").addEventListener("submit", async (e) => {
   } catch (err) { say(err.message); }
 });
 
-$("table-world").addEventListener("change", loadTable);
-$("table-source").addEventListener("change", loadTable);
+$("table-world").addEventListener("change", () => loadTable(true));
+$("table-source").addEventListener("change", () => loadTable());
 
 mountNav();
 init().catch((err) => say(err.message));

@@ -80,12 +80,14 @@ def start_server(
     home: Path,
     token: str | None = None,
     shipped: Path | None = None,
+    reference: Path | None = None,
     args: Sequence[str] = (),
 ) -> tuple[subprocess.Popen, str]:
     """`rdlnav serve` in a child process on a free loopback port, once it is healthy.
 
     db: a SQLite file or a database URL; home: the folder for its models, evaluations and
     exports (never the checkout's); shipped: the shipped models it installs (default none);
+    reference: the folder of the reproduction its evaluation page shows (default none);
     args: more of `rdlnav serve`'s options.
     """
     port = free_port()
@@ -110,6 +112,7 @@ def start_server(
             "RDLNAV_MODELS_DIR": str(home / "models"),
             "RDLNAV_DATASETS_DIR": str(home / "datasets"),
             "RDLNAV_SHIPPED_MODELS_DIR": str(shipped or home / "no-shipped-models"),
+            "RDLNAV_REFERENCE_DIR": str(reference or home / "no-reference"),
         }
         | ({"RDLNAV_TOKEN": token} if token else {}),
     )
@@ -134,12 +137,19 @@ def serving(
     home: Path,
     token: str | None = None,
     shipped: Path | None = None,
+    reference: Path | None = None,
     args: Sequence[str] = (),
 ) -> Iterator[str]:
     """`start_server`'s base URL; the server is stopped on the way out (killed if it has not
     stopped within 20 s, so that it never outlives the test)."""
     proc, base = start_server(
-        db=db, world=world, home=home, token=token, shipped=shipped, args=args
+        db=db,
+        world=world,
+        home=home,
+        token=token,
+        shipped=shipped,
+        reference=reference,
+        args=args,
     )
     try:
         yield base

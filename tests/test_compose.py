@@ -61,6 +61,11 @@ def test_default_is_the_app_alone_on_sqlite_with_volumes_and_health_check() -> N
     dockerfile = (ROOT / "Dockerfile").read_text()
     assert "libegl1" in dockerfile and "libgl1-mesa-dri" in dockerfile
     assert "torch==2.13.0" in dockerfile and ".[scale]" in dockerfile
+    # The evaluation page's reference lies where the settings look for it, under /app.
+    from rdlnav.settings import PROJECT_ROOT, Settings
+
+    reference = Settings().reference_dir.relative_to(PROJECT_ROOT).as_posix()
+    assert f"COPY {reference} ./{reference}" in dockerfile
 
 
 def test_scale_profile_runs_postgres_and_ray_and_an_app_using_them() -> None:

@@ -35,6 +35,9 @@ class Settings(BaseSettings):
     models_dir: Path = PROJECT_ROOT / "models"
     # Trained models that come with the project; `rdlnav serve` copies them into models_dir.
     shipped_models_dir: Path = PROJECT_ROOT / "models" / "shipped"
+    # The full reproduction that comes with the project; the evaluation page shows it as the
+    # reference until this install has evaluations of its own.
+    reference_dir: Path = PROJECT_ROOT / "docs" / "reproduction"
     database_url: str | None = None
     # Required to serve on anything but loopback; then every request must carry it.
     token: str | None = None

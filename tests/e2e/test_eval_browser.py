@@ -153,3 +153,58 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
     assert world_row.split("\t") == [kinds[0]["label"], "Falling", *["1.0 ± 0.5 [0.4, 1.6]"] * 3]
     assert "gen-101: ✘ RDL falls less than Basic SDL beyond the spread (p = 0.484)" in world_claims
     assert not sideways, "the evaluation page scrolls sideways at 1024 px"
+
+
+def test_a_fresh_install_shows_the_shipped_reproduction(tmp_path: Path, db_url: str) -> None:
+    from rdlnav.settings import Settings
+
+    committed = Settings().reference_dir
+    doc = json.loads((committed / "results.json").read_text())
+    rdl = next(r for r in doc["table"]["rows"] if r["key"] == "falling")["cells"]["rdl"]
+    rdl_cell = f"{rdl['mean']:.1f} ± {rdl['std']:.1f} [{rdl['ci'][0]:.1f}, {rdl['ci'][1]:.1f}]"
+    errors: list[str] = []
+    with serving(
+        db=db_url, world=write_world(tmp_path), home=tmp_path, reference=committed
+    ) as base:
+        with chromium() as browser:
+            page = browser.new_page(viewport={"width": 1440, "height": 900})
+            page.on("console", lambda m: m.type == "error" and errors.append(m.text))
+            page.on("response", lambda r: r.status >= 400 and errors.append(f"{r.status} {r.url}"))
+            page.goto(f"{base}/eval")
+            page.wait_for_selector("#reference-note", state="visible")
+            note = page.inner_text("#reference-note")
+            source = page.eval_on_selector("#table-source", "s => s.selectedOptions[0].textContent")
+            heads = page.eval_on_selector_all("#table-one th", "ths => ths.map(t => t.textContent)")
+            falls = page.eval_on_selector_all(
+                "#table-one tbody tr:first-child td", "tds => tds.map(t => t.textContent)"
+            )
+            page.wait_for_selector("#beyond-card", state="visible")
+            beyond = page.inner_text("#beyond tbody")
+            targets = page.inner_text("#targets")
+            page.wait_for_function(
+                "[...document.querySelectorAll('#figures img')].length === "
+                f"{len(doc['figures'])} && [...document.querySelectorAll('#figures img')]"
+                ".every(i => i.complete && i.naturalWidth > 500)",
+                timeout=20_000,
+            )
+            # This install's own evaluations: none yet, and no reference beside them.
+            page.select_option("#table-source", index=0)
+            page.wait_for_selector("#reference-note", state="hidden")
+            own = page.inner_text("#table-one tbody")
+            beyond_hidden = not page.is_visible("#beyond-card")
+            # Another world than the reference's: nothing of the reference is offered.
+            page.select_option("#table-world", "tiny")
+            page.wait_for_function("document.querySelector('#table-source').length === 1")
+            tiny_note_hidden = not page.is_visible("#reference-note")
+    assert "Reference, not this machine's numbers" in note
+    assert f"in {round(doc['timings_s']['total'] / 60)} minutes" in note
+    assert source == "the reproduction shipped with rdlnav (reference)"
+    assert f"RDL ({doc['table']['runs']['rdl']} runs × 1800 steps)" in heads
+    assert rdl_cell in falls
+    assert "best on validation" in beyond and "RDL" in beyond and "MLP-LSTM" in beyond
+    assert "RDL after DAgger, its targets" in targets
+    for check in doc["dagger_targets"]["checks"]:
+        assert check["check"] in targets
+    assert "no evaluations on this world yet" in own and beyond_hidden
+    assert tiny_note_hidden
+    assert not errors, errors

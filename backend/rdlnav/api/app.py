@@ -73,6 +73,8 @@ class AppCfg:
     allowed_hosts: tuple[str, ...] = ()
     # Models that come with the project, copied into the models folder at start (serve: yes).
     shipped_dir: Path | None = None
+    # The shipped reproduction that the evaluation page shows as its reference (serve: yes).
+    reference_dir: Path | None = None
     # How long the driving tab may be silent before keyboard driving stops (ws.py).
     deadman_s: float = DEADMAN_S
 
@@ -138,6 +140,7 @@ def _start(app: FastAPI, cfg: AppCfg) -> None:
     app.state.engine, app.state.live, app.state.hub = engine, live, hub
     app.state.viser, app.state.viser_port, app.state.streamer = server, viser_port, streamer
     app.state.executor, app.state.models_dir = executor, models_dir
+    app.state.reference_dir = cfg.reference_dir
 
 
 async def _stop(app: FastAPI) -> None:

@@ -24,6 +24,7 @@ __all__ = [
     "FrameIndex",
     "LiveDep",
     "ModelsDirDep",
+    "ReferenceDirDep",
     "RowId",
     "RowIdItem",
     "RowIdQuery",
@@ -86,6 +87,10 @@ def _models_dir(request: Request) -> FilePath:
     return request.app.state.models_dir
 
 
+def _reference_dir(request: Request) -> FilePath | None:
+    return request.app.state.reference_dir
+
+
 def _executor(request: Request) -> LocalExecutor:
     return request.app.state.executor
 
@@ -94,6 +99,7 @@ LiveDep = Annotated[LiveSession, Depends(_live)]
 DbDep = Annotated[Session, Depends(_db)]
 EngineDep = Annotated[Engine, Depends(_engine)]
 ModelsDirDep = Annotated[FilePath, Depends(_models_dir)]
+ReferenceDirDep = Annotated[FilePath | None, Depends(_reference_dir)]
 ExecutorDep = Annotated[LocalExecutor, Depends(_executor)]
 
 

@@ -111,6 +111,7 @@ def _serve(args: argparse.Namespace) -> int:
             token=settings.token or None,
             allowed_hosts=_allowed_hosts(args.host, settings),
             shipped_dir=settings.shipped_models_dir,
+            reference_dir=settings.reference_dir,
             deadman_s=args.deadman_s,
         )
     )

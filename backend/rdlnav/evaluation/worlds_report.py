@@ -11,7 +11,7 @@ from rdlnav.evaluation.table import ROWS, UNITS, label
 from rdlnav.evaluation.worlds import POOLED
 from rdlnav.learning.dagger import OUT_OF_BAND_WEIGHT
 
-__all__ = ["PAPER_ROWS", "dagger_section", "mean_cell", "worlds_section"]
+__all__ = ["PAPER_ROWS", "dagger_section", "mean_cell", "round_label", "worlds_section"]
 
 PAPER_ROWS = ("falling", "too_near_wall")  # the counters the paper reports
 
@@ -104,7 +104,7 @@ def _or_dash(value: float | None) -> str:
     return "–" if value is None else f"{value:.0f}"
 
 
-def _round_cell(row: Mapping[str, Any]) -> str:
+def round_label(row: Mapping[str, Any]) -> str:
     """A row's round: its number, or for the chosen row the round each seed's loop gave."""
     if row["round"] == CHOSEN:
         return "best on validation (" + ", ".join(str(r) for r in row.get("rounds", [])) + ")"
@@ -155,7 +155,7 @@ def dagger_section(rounds: Sequence[Mapping[str, Any]]) -> list[str]:
     for r in rounds:
         cells = [_summary_cell(r["worlds"].get(w), k) for w in worlds for k in PAPER_ROWS]
         lines.append(
-            f"| {label(r['controller'])} | {_round_cell(r)} | {_or_dash(r['frames_added'])} "
+            f"| {label(r['controller'])} | {round_label(r)} | {_or_dash(r['frames_added'])} "
             f"| {percent(r.get('takeover_share'))} | {_val_cell(r)} | " + " | ".join(cells) + " |"
         )
     return lines

@@ -8,7 +8,7 @@ from typing import Any
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import FileResponse
 
-from rdlnav.api.deps import ModelsDirDep
+from rdlnav.api.deps import ModelsDirDep, ReferenceDirDep
 from rdlnav.evaluation import (
     EvalError,
     check_claim,
@@ -19,6 +19,12 @@ from rdlnav.evaluation import (
     table_one,
 )
 from rdlnav.evaluation.evaluate import figure_file
+from rdlnav.evaluation.reference import (
+    NoReference,
+    ReferenceError,
+    load_reference,
+    reference_figure,
+)
 from rdlnav.evaluation.stats import summarize
 from rdlnav.evaluation.worlds import tables_by_world
 
@@ -105,6 +111,36 @@ def table(
         "per_world": tables_by_world(pool_runs(chosen), default_world=world),
         "leaderboard": _leaderboard(evs, world),
     }
+
+
+@router.get("/reference")
+def reference(reference_dir: ReferenceDirDep) -> dict[str, Any] | None:
+    """The full reproduction that ships with the project: its Table I on the Test world, the
+    claim, the DAgger rounds, the targets and the figures, with when and where it ran.
+
+    null where the server shows none (not configured, or no results in its folder); a 500
+    naming the fault where its results cannot be read.
+    """
+    if reference_dir is None:
+        return None
+    try:
+        return load_reference(reference_dir)
+    except NoReference:
+        return None
+    except ReferenceError as e:
+        raise HTTPException(500, str(e)) from None
+
+
+@router.get("/reference/figures/{name}.png")
+def reference_figure_png(name: str, reference_dir: ReferenceDirDep) -> FileResponse:
+    """One of the shipped reproduction's trajectory figures, by its controller's name."""
+    if reference_dir is None:
+        raise HTTPException(404, "this server shows no reference reproduction")
+    try:
+        path = reference_figure(reference_dir, name)
+    except ReferenceError as e:
+        raise HTTPException(404, str(e)) from None
+    return FileResponse(path, media_type="image/png")
 
 
 def _figure(ev: dict[str, Any], world: str) -> dict[str, str]:
