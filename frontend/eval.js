@@ -30,7 +30,9 @@ const panel = jobPanel({
     // Table I shows the job's first world, by the name its runs carry (gen-101 for gen:101),
     // from this install's evaluations.
     if (job.status === "succeeded") {
-      $("table-world").value = job.result.world.split("+")[0]; $("table-source").value = ""; loadTable();
+      $("table-world").value = job.result.world.split("+")[0];
+      if (showingReference()) $("table-source").selectedIndex = 0;
+      loadTable();
     }
   },
 });
@@ -178,7 +180,7 @@ async function loadTable(auto = false) {
 function renderReference(ref) {
   renderTable({ table: ref.table, claim: ref.claim, figures: ref.figures, per_world: {}, world: ref.world });
   const day = new Date(ref.created_at).toLocaleDateString("en-GB", { day: "numeric", month: "long", year: "numeric" });
-  $("reference-note").textContent = `Reference, not this machine's numbers: the full rdlnav reproduce that ships with rdlnav (docs/reproduction), run on ${day} on ${ref.machine} in ${ref.minutes} minutes. Evaluate a model here, or run rdlnav reproduce, to see your own.`;
+  $("reference-note").textContent = `Reference, not this machine's numbers: a full rdlnav reproduce (unless the server was pointed at another, the one that ships with rdlnav in docs/reproduction), run on ${day} on ${ref.machine} in ${ref.minutes} minutes. Evaluate a model here, or run rdlnav reproduce, to see your own.`;
   renderBeyond(ref.beyond, ref.targets);
 }
 
@@ -224,16 +226,18 @@ async function init() {
   if (state.world && !worlds.some((w) => w.world === state.world)) {
     worlds.unshift({ name: state.world, world: state.world, generated: false });  // the served world
   }
-  for (const m of models.filter((m) => m.kind !== "autoencoder")) {
-    $("model").appendChild(option(m.id, `${m.id} (${m.kind})`));
-  }
+  const learned = models.filter((m) => m.kind !== "autoencoder");  // newest first
+  for (const m of learned) $("model").appendChild(option(m.id, `${m.id} (${m.kind})`));
   const first = worlds.some((w) => w.name === "test") ? "test" : worlds[0]?.name;
   for (const w of worlds) {
     $("worlds").appendChild(worldBox(w, w.name === first));
     $("table-world").appendChild(option(w.world, w.name));
   }
+  // The model the page was opened for (?model=), else the newest: the one just trained, or
+  // on a fresh install the shipped RDL; the expert where there is no model.
   const want = new URLSearchParams(location.search).get("model");
   if (want) $("model").value = want;
+  else if (learned.length) $("model").value = learned[0].id;
   if (first) $("table-world").value = worlds.find((w) => w.name === first).world;
   loadTable(true);
   const running = (await panel.load()).find(active);

@@ -1,4 +1,4 @@
-"""Take the README's screenshot of the drive page: docs/images/drive.png.
+"""Take the README's screenshot of the drive page while the expert drives: docs/images/drive.jpg.
 
 Starts `rdlnav serve` on a free loopback port with a temporary database and model folder,
 lets the scripted expert drive, opens the drive page in a headless Chromium at 1440x900, waits
@@ -88,7 +88,7 @@ def _wait_healthy(proc: subprocess.Popen, base: str, *, timeout_s: float) -> Non
 def _dismiss_notice(page: Page, *, timeout_ms: int) -> None:
     """Close the 3D view's "software WebGL" notice, which a GPU-less browser always shows."""
     close = page.frame_locator("#viser").locator(
-        "#webgl-software-rendering .mantine-Notification-closeButton"
+        "[class*=Notification-root]:has-text('Software WebGL') button"
     )
     try:
         close.click(timeout=timeout_ms)
@@ -103,16 +103,19 @@ def _shoot(page: Page, base: str, out: Path) -> None:
     for canvas in ("cam-rgb", "cam-depth"):
         page.wait_for_function(f"({_DRAWN})('{canvas}')", timeout=60_000)
     _dismiss_notice(page, timeout_ms=10_000)
+    if page.is_visible("#intro"):  # the first visit's help; the README's text says the keys
+        page.click("#intro-close")
     page.wait_for_timeout(8000)  # the robot drives on; the 3D view follows and settles
     _dismiss_notice(page, timeout_ms=1000)  # in case it appeared late
     out.parent.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(out))
+    jpeg = out.suffix.lower() in (".jpg", ".jpeg")
+    page.screenshot(path=str(out), **({"type": "jpeg", "quality": 82} if jpeg else {}))
 
 
 def main() -> None:
     """Serve, let the expert drive, screenshot the drive page, stop the server."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "drive.png")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "drive.jpg")
     args = parser.parse_args()
     # A SIGTERM (from `timeout`, say) unwinds through the `finally` below, so that the server
     # this script started stops with it.

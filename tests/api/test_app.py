@@ -23,6 +23,8 @@ API = {
     ("post", "/api/episodes/{episode_id}/undo"),
     ("get", "/api/evaluations"),
     ("get", "/api/evaluations/table"),
+    ("get", "/api/evaluations/reference"),
+    ("get", "/api/evaluations/reference/figures/{name}.png"),
     ("get", "/api/evaluations/{eval_id}"),
     ("get", "/api/evaluations/{eval_id}/figure.png"),
     ("post", "/api/export"),

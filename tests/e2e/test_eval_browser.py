@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from playwright.sync_api import Page
+
 from tests.conftest import get_json, serving, write_world
 from tests.e2e.browser import chromium
 
@@ -156,15 +158,19 @@ def test_every_column_fits_1024_px_and_short_runs_carry_the_caveat(
 
 
 def test_a_fresh_install_shows_the_shipped_reproduction(tmp_path: Path, db_url: str) -> None:
+    from rdlnav.learning import list_models
     from rdlnav.settings import Settings
 
-    committed = Settings().reference_dir
+    settings = Settings()
+    committed, shipped = settings.reference_dir, settings.shipped_models_dir
+    newest = next(m.id for m in list_models(shipped) if m.kind != "autoencoder")
     doc = json.loads((committed / "results.json").read_text())
     rdl = next(r for r in doc["table"]["rows"] if r["key"] == "falling")["cells"]["rdl"]
     rdl_cell = f"{rdl['mean']:.1f} ± {rdl['std']:.1f} [{rdl['ci'][0]:.1f}, {rdl['ci'][1]:.1f}]"
     errors: list[str] = []
+    world = write_world(tmp_path)
     with serving(
-        db=db_url, world=write_world(tmp_path), home=tmp_path, reference=committed
+        db=db_url, world=world, home=tmp_path, reference=committed, shipped=shipped
     ) as base:
         with chromium() as browser:
             page = browser.new_page(viewport={"width": 1440, "height": 900})
@@ -173,6 +179,7 @@ def test_a_fresh_install_shows_the_shipped_reproduction(tmp_path: Path, db_url: 
             page.goto(f"{base}/eval")
             page.wait_for_selector("#reference-note", state="visible")
             note = page.inner_text("#reference-note")
+            controller = page.input_value("#model")
             source = page.eval_on_selector("#table-source", "s => s.selectedOptions[0].textContent")
             heads = page.eval_on_selector_all("#table-one th", "ths => ths.map(t => t.textContent)")
             falls = page.eval_on_selector_all(
@@ -192,10 +199,34 @@ def test_a_fresh_install_shows_the_shipped_reproduction(tmp_path: Path, db_url: 
             page.wait_for_selector("#reference-note", state="hidden")
             own = page.inner_text("#table-one tbody")
             beyond_hidden = not page.is_visible("#beyond-card")
-            # Another world than the reference's: nothing of the reference is offered.
+            # Another world than the reference's, from the reference: none of it is offered.
+            page.select_option("#table-source", index=1)
+            page.wait_for_selector("#reference-note", state="visible")
             page.select_option("#table-world", "tiny")
             page.wait_for_function("document.querySelector('#table-source').length === 1")
-            tiny_note_hidden = not page.is_visible("#reference-note")
+            tiny_hidden = not page.is_visible("#reference-note") and not page.is_visible(
+                "#beyond-card"
+            )
+            # Back on the Test world, still unevaluated here: the reference again.
+            page.select_option("#table-world", "test")
+            page.wait_for_selector("#beyond-card", state="visible")
+            # An evaluation of this install's ends while the reference is shown: its own table.
+            page.select_option("#model", "expert")
+            page.fill("#starts", "0")
+            page.fill("#steps", "20")
+            page.click("#start")
+            expert = (
+                "[...document.querySelectorAll('#table-one th')]"
+                ".some(th => th.textContent === 'Expert (1 runs × 20 steps)')"
+            )
+            page.wait_for_function(expert, timeout=120_000)
+            after_job = _source_state(page)
+            # Reloaded with an evaluation of its own on the Test world: that, not the reference.
+            page.reload()
+            page.wait_for_function(expert, timeout=20_000)
+            page.wait_for_timeout(500)
+            after_reload = _source_state(page)
+    assert controller == newest, "the form offers the newest model: on a fresh install, shipped"
     assert "Reference, not this machine's numbers" in note
     assert f"in {round(doc['timings_s']['total'] / 60)} minutes" in note
     assert source == "the reproduction shipped with rdlnav (reference)"
@@ -206,5 +237,18 @@ def test_a_fresh_install_shows_the_shipped_reproduction(tmp_path: Path, db_url: 
     for check in doc["dagger_targets"]["checks"]:
         assert check["check"] in targets
     assert "no evaluations on this world yet" in own and beyond_hidden
-    assert tiny_note_hidden
+    assert tiny_hidden
+    own_shown = {"chosen": 0, "offered": 2, "note": False, "beyond": False}
+    assert after_job == own_shown, "an evaluation that ends shows this install's own table"
+    assert after_reload == own_shown, "the reference is not chosen over an own evaluation"
     assert not errors, errors
+
+
+def _source_state(page: Page) -> dict:
+    """Which source Table I shows, how many it offers and whether the reference is shown."""
+    return page.evaluate(
+        """() => ({chosen: document.querySelector('#table-source').selectedIndex,
+                  offered: document.querySelector('#table-source').length,
+                  note: !document.querySelector('#reference-note').hidden,
+                  beyond: !document.querySelector('#beyond-card').hidden})"""
+    )

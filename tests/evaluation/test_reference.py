@@ -12,8 +12,8 @@ from fastapi.testclient import TestClient
 
 from rdlnav.api import create_app
 from rdlnav.evaluation.reference import (
+    BadReference,
     NoReference,
-    ReferenceError,
     load_reference,
     reference_figure,
 )
@@ -63,17 +63,52 @@ def test_a_folder_without_results_or_with_broken_ones_says_so(tmp_path: Path) ->
     with pytest.raises(NoReference, match="does not exist"):
         load_reference(tmp_path)
     (tmp_path / "results.json").write_text("{not json")
-    with pytest.raises(ReferenceError, match="results.json is not a reproduction's results"):
+    with pytest.raises(BadReference, match="results.json is not a reproduction's results"):
         load_reference(tmp_path)
     (tmp_path / "results.json").write_text(json.dumps({"table": {}, "claim": {}}))
-    with pytest.raises(ReferenceError, match="lacks config, created_at, timings_s, environment"):
+    with pytest.raises(BadReference, match="lacks config, created_at, timings_s, environment"):
         load_reference(tmp_path)
 
 
-@pytest.fixture(scope="module")
-def reference_app(tmp_path_factory: pytest.TempPathFactory) -> tuple[TestClient, Path]:
-    """An app whose reference is a copy of the committed reproduction (made broken later)."""
-    tmp = tmp_path_factory.mktemp("reference")
+def test_results_with_the_keys_but_not_their_contents_say_so(tmp_path: Path) -> None:
+    doc = _results()
+    doc["timings_s"] = {}
+    (tmp_path / "results.json").write_text(json.dumps(doc))
+    with pytest.raises(BadReference, match="not a full reproduction's results: KeyError\\('total'"):
+        load_reference(tmp_path)
+    doc = _results() | {"dagger": [{"controller": "rdl", "round": 1}]}
+    (tmp_path / "results.json").write_text(json.dumps(doc))
+    with pytest.raises(BadReference, match="KeyError\\('worlds'\\)"):
+        load_reference(tmp_path)
+
+
+def test_a_figure_outside_the_folder_or_missing_is_refused(tmp_path: Path) -> None:
+    folder = tmp_path / "reproduction"
+    folder.mkdir()
+    (tmp_path / "outside.png").write_bytes(b"\x89PNG secret")
+    (folder / "figures").mkdir()
+    (folder / "figures" / "link.png").symlink_to(tmp_path / "outside.png")
+    doc = _results()
+    doc["figures"] = {
+        "evil": "../outside.png",
+        "linked": "figures/link.png",
+        "gone": "figures/gone.png",
+        "odd": 3,
+    }
+    (folder / "results.json").write_text(json.dumps(doc))
+    for name in ("evil", "linked", "gone"):
+        with pytest.raises(BadReference, match=f"figure '{name}' is missing"):
+            reference_figure(folder, name)
+    with pytest.raises(BadReference, match="no figure 'odd'"):
+        reference_figure(folder, "odd")
+    urls = [f["url"] for f in load_reference(folder)["figures"]]
+    assert "/api/evaluations/reference/figures/evil.png" in urls
+
+
+@pytest.fixture
+def reference_app(tmp_path: Path) -> tuple[TestClient, Path]:
+    """An app whose reference is a copy of the committed reproduction (a test may break it)."""
+    tmp = tmp_path
     folder = tmp / "reproduction"
     shutil.copytree(COMMITTED, folder)
     app = create_app(

@@ -14,22 +14,23 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 from rdlnav.evaluation.dagger_stage import GENERATED
 from rdlnav.evaluation.table import label
 from rdlnav.evaluation.worlds_report import PAPER_ROWS, round_label
 
-__all__ = ["RESULTS", "NoReference", "ReferenceError", "load_reference", "reference_figure"]
+__all__ = ["RESULTS", "BadReference", "NoReference", "load_reference", "reference_figure"]
 
 RESULTS = "results.json"  # what `rdlnav reproduce --out DIR` writes into DIR
 _NEEDED = ("table", "claim", "config", "created_at", "timings_s", "environment")
 
 
-class ReferenceError(Exception):
+class BadReference(Exception):
     """There is no readable reference reproduction, or it lacks what the page shows."""
 
 
-class NoReference(ReferenceError):
+class NoReference(BadReference):
     """The folder holds no reproduction's results at all."""
 
 
@@ -40,12 +41,12 @@ def _read(directory: Path) -> dict[str, Any]:
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise ReferenceError(f"{path} is not a reproduction's results: {e}") from None
+        raise BadReference(f"{path} is not a reproduction's results: {e}") from None
     if not isinstance(doc, dict):
-        raise ReferenceError(f"{path} is not a reproduction's results: not a JSON object")
+        raise BadReference(f"{path} is not a reproduction's results: not a JSON object")
     missing = [key for key in _NEEDED if key not in doc]
     if missing:
-        raise ReferenceError(f"{path} lacks {', '.join(missing)}: not a full reproduction")
+        raise BadReference(f"{path} lacks {', '.join(missing)}: not a full reproduction")
     return doc
 
 
@@ -80,15 +81,32 @@ def _beyond(rounds: Sequence[Mapping[str, Any]], test_world: str) -> dict[str, A
     return {"worlds": worlds, "rows": rows}
 
 
+def _test_world(doc: Mapping[str, Any]) -> str:
+    """The Test world's name as its runs carry it (the name the page's world menu uses)."""
+    for entry in doc.get("controllers", {}).values():
+        for run in entry.get("runs", []):
+            return run["world"]
+    return doc["config"].get("test_world", "test")
+
+
 def load_reference(directory: Path) -> dict[str, Any]:
     """What the evaluation page shows of the reproduction in `directory`.
 
-    Raises NoReference when there is none there, ReferenceError when it is not a full
+    Raises NoReference when there is none there, BadReference when it is not a full
     reproduction's.
     """
     doc = _read(directory)
-    env, test_world = doc["environment"], doc["config"].get("test_world", "test")
-    targets = doc.get("dagger_targets")
+    try:
+        return _page(doc)
+    except (KeyError, TypeError, AttributeError, ValueError) as e:
+        path = directory / RESULTS
+        raise BadReference(f"{path} is not a full reproduction's results: {e!r}") from None
+
+
+def _page(doc: Mapping[str, Any]) -> dict[str, Any]:
+    env, test_world, targets = doc["environment"], _test_world(doc), doc.get("dagger_targets")
+    if targets is not None:
+        targets = {"label": label(targets["controller"])} | targets
     return {
         "world": test_world,
         "created_at": doc["created_at"],
@@ -97,9 +115,9 @@ def load_reference(directory: Path) -> dict[str, Any]:
         "table": doc["table"],
         "claim": doc["claim"],
         "beyond": _beyond(doc.get("dagger") or [], test_world),
-        "targets": None if targets is None else {"label": label(targets["controller"])} | targets,
+        "targets": targets,
         "figures": [
-            {"id": name, "url": f"/api/evaluations/reference/figures/{name}.png"}
+            {"id": name, "url": f"/api/evaluations/reference/figures/{quote(name, safe='')}.png"}
             for name in doc.get("figures", {})
         ],
     }
@@ -108,9 +126,9 @@ def load_reference(directory: Path) -> dict[str, Any]:
 def reference_figure(directory: Path, name: str) -> Path:
     """The file of the reference's figure `name` (a key of its results' figures)."""
     figures = _read(directory).get("figures", {})
-    if name not in figures:
-        raise ReferenceError(f"the reference reproduction has no figure {name!r}")
+    if not isinstance(figures, dict) or not isinstance(figures.get(name), str):
+        raise BadReference(f"the reference reproduction has no figure {name!r}")
     path = (directory / figures[name]).resolve()
     if not path.is_relative_to(directory.resolve()) or not path.is_file():
-        raise ReferenceError(f"the reference reproduction's figure {name!r} is missing")
+        raise BadReference(f"the reference reproduction's figure {name!r} is missing")
     return path

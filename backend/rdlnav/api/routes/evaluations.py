@@ -20,8 +20,8 @@ from rdlnav.evaluation import (
 )
 from rdlnav.evaluation.evaluate import figure_file
 from rdlnav.evaluation.reference import (
+    BadReference,
     NoReference,
-    ReferenceError,
     load_reference,
     reference_figure,
 )
@@ -127,7 +127,7 @@ def reference(reference_dir: ReferenceDirDep) -> dict[str, Any] | None:
         return load_reference(reference_dir)
     except NoReference:
         return None
-    except ReferenceError as e:
+    except BadReference as e:
         raise HTTPException(500, str(e)) from None
 
 
@@ -138,7 +138,7 @@ def reference_figure_png(name: str, reference_dir: ReferenceDirDep) -> FileRespo
         raise HTTPException(404, "this server shows no reference reproduction")
     try:
         path = reference_figure(reference_dir, name)
-    except ReferenceError as e:
+    except BadReference as e:
         raise HTTPException(404, str(e)) from None
     return FileResponse(path, media_type="image/png")
 
