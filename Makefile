@@ -5,6 +5,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # Test processes at once (pytest-xdist): many tests wait on servers, browsers and the clock.
 TEST_WORKERS ?= 2
+# An index with torch's CPU builds, for a machine whose pip would otherwise take PyPI's CUDA
+# build of torch (several GB): make TORCH_INDEX=https://download.pytorch.org/whl/cpu
+TORCH_INDEX ?=
 # The Compose Specification's JSON schema, as Debian's docker-compose ships it (no engine needed).
 COMPOSE_SCHEMA := /usr/lib/python3/dist-packages/compose/config/compose_spec.json
 
@@ -17,7 +20,7 @@ $(STAMP): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--extra-index-url $(TORCH_INDEX))
 	$(BIN)/pip install --quiet -e '.[test]'
 	$(BIN)/pip install --quiet --no-deps robomimic==0.3.0 termcolor==3.4.0
 	touch $(STAMP)

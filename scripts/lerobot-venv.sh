@@ -2,7 +2,7 @@
 # Build a separate venv with the released lerobot (it brings its own torch, several GB), used
 # only by `make check-lerobot`; the project's .venv is left untouched.
 set -euo pipefail
-VENV="${LEROBOT_VENV:-/work/lerobot-venv}"
+VENV="${LEROBOT_VENV:-$(cd "$(dirname "$0")/../.." && pwd)/lerobot-venv}"  # beside the repository
 PY="${PY:-python3.11}"
 LEROBOT_SPEC="${LEROBOT_SPEC:-lerobot>=0.4,<0.5}"
 avail_kb=$(df -Pk "$(dirname "$VENV")" | awk 'NR==2 {print $4}')

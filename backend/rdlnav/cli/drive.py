@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     run = sub.add_parser("run", help="drive headless and print the failure table")
     add_drive_args(run, steps=1800)
     run.set_defaults(func=_run)
-    collect = sub.add_parser("collect", help="drive headless and record episodes into SQLite")
+    collect = sub.add_parser("collect", help="drive headless and record episodes into the database")
     add_drive_args(collect, steps=600)
     add_db(collect)
     collect.add_argument("--operator", default=None)
